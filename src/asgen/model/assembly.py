@@ -1,0 +1,128 @@
+"""The ``Assembly`` value: named parts with their meshes in the assembled pose."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+import trimesh
+
+from asgen.errors import ModelError
+
+PartKind = Literal["rigid", "ring", "string"]
+KINDS: tuple[str, ...] = ("rigid", "ring", "string")
+KindSource = Literal["default", "name", "file"]
+
+
+@dataclass(frozen=True, slots=True)
+class Part:
+    """One part of an assembly, in the assembled pose, in model units.
+
+    Parameters
+    ----------
+    name : str
+        Unique part name (the file stem for a folder of meshes).
+    mesh : trimesh.Trimesh
+        All shells of the part as one mesh (a bearing with rings and balls is one part).
+    kind : {"rigid", "ring", "string"}
+        How the part deforms during assembly.
+    kind_source : {"default", "name", "file"}
+        Where the kind came from: nothing said (rigid), the part name, or ``asgen.toml``.
+    source : str
+        The file the part was read from, for messages.
+    end_pieces : tuple of str
+        For string-like parts, how ``asgen.toml`` names the rigid end pieces (may be empty).
+    """
+
+    name: str
+    mesh: trimesh.Trimesh
+    kind: PartKind = "rigid"
+    kind_source: KindSource = "default"
+    source: str = ""
+    end_pieces: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ModelError(
+                f"{self.source or self.name}: part {self.name!r} has unknown kind "
+                f"{self.kind!r}; expected one of {', '.join(KINDS)}"
+            )
+        # Immutable geometry: the mesh is shared by every stage, none may change it.
+        self.mesh.vertices.flags.writeable = False
+        self.mesh.faces.flags.writeable = False
+
+
+@dataclass(frozen=True, slots=True)
+class Assembly:
+    """An assembled product: parts in load order, units, optional user settings.
+
+    Parameters
+    ----------
+    parts : tuple of Part
+        Parts in load order; indices into every matrix follow this order.
+    units : str
+        Length unit of the meshes (``"mm"`` unless ``asgen.toml`` says otherwise).
+    up : str or None
+        Up axis set by the user as a model axis (``"+y"``), or None to find it.
+    contact_tolerance, penetration_tolerance : float or None
+        Tolerances set by the user in model units, or None for the defaults.
+    source : str
+        The path the assembly was read from.
+    warnings : tuple of str
+        What loading noticed and carried on past (non-watertight parts, ...).
+    """
+
+    parts: tuple[Part, ...]
+    units: str = "mm"
+    up: str | None = None
+    contact_tolerance: float | None = None
+    penetration_tolerance: float | None = None
+    source: str = ""
+    warnings: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        if not self.parts:
+            raise ModelError(f"{self.source or 'assembly'}: no parts")
+        seen: dict[str, str] = {}
+        for part in self.parts:
+            if part.name in seen:
+                raise ModelError(
+                    f"{self.source or 'assembly'}: two parts are named {part.name!r} "
+                    f"({seen[part.name]} and {part.source})"
+                )
+            seen[part.name] = part.source
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Part names in load order."""
+        return tuple(p.name for p in self.parts)
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """Part kinds in load order."""
+        return tuple(p.kind for p in self.parts)
+
+    @property
+    def n(self) -> int:
+        """Number of parts."""
+        return len(self.parts)
+
+    def bounds(self) -> npt.NDArray[np.float64]:
+        """Axis-aligned bounds of the whole assembly, ``(2, 3) float``."""
+        lows = np.array([p.mesh.bounds[0] for p in self.parts])
+        highs = np.array([p.mesh.bounds[1] for p in self.parts])
+        return np.array([lows.min(axis=0), highs.max(axis=0)])
+
+    def scale(self) -> float:
+        """Diagonal of the assembly's bounding box, in model units."""
+        low, high = self.bounds()
+        return float(np.linalg.norm(high - low))
+
+    def index(self, name: str) -> int:
+        """Return the load-order index of the part called ``name``."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise ModelError(f"{self.source or 'assembly'}: no part named {name!r}") from None

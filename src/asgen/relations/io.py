@@ -1,0 +1,266 @@
+"""Read and write ``relations.json`` (``"format": "asgen.relations/1"``).
+
+Boolean matrices are stored as one string of ``0``/``1`` per row, so that a person can read and
+hand-edit them: ``free["+x"][i][j]`` is ``free[+x, i, j]``. ``C`` is a list of integer rows.
+Insertions and contacts are lists of named pairs. Everything is validated on read.
+
+Examples
+--------
+>>> import numpy as np
+>>> from asgen.relations import Relations
+>>> free = np.ones((6, 2, 2), bool)
+>>> free[5, 1, 0] = free[4, 0, 1] = False
+>>> rel = Relations.from_matrices(["base", "lid"], free, C=[[0, 5], [5, 0]])
+>>> back = relations_from_json(relations_to_json(rel))
+>>> bool((back.free == rel.free).all()), back.C.tolist()
+(True, [[0, 5], [5, 0]])
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from asgen.directions import AXES, DIRECTIONS, MOTIONS
+from asgen.errors import RelationsError
+from asgen.relations.values import Deformation, Frame, Relations
+
+FORMAT = "asgen.relations/1"
+
+
+def _bits(matrix: npt.NDArray[np.bool_]) -> list[str]:
+    return ["".join("1" if v else "0" for v in row) for row in matrix]
+
+
+def _round(value: float) -> float:
+    return float(f"{value:.6g}")
+
+
+def relations_to_dict(rel: Relations) -> dict[str, Any]:
+    """Return the JSON-ready dictionary of ``rel``."""
+    n = rel.n
+    pairs = []
+    for i in range(n):
+        for j in range(i + 1, n):
+            if rel.contact[i, j]:
+                centroid = rel.contact_centroid[i, j]
+                pairs.append(
+                    {
+                        "a": rel.names[i],
+                        "b": rel.names[j],
+                        "C": int(rel.C[i, j]),
+                        "centroid": None
+                        if np.isnan(centroid).any()
+                        else [_round(v) for v in centroid],
+                        "overlap": _round(float(rel.overlap[i, j])),
+                    }
+                )
+    insertions = [
+        {"part": rel.names[i], "into": rel.names[j], "axis": AXES[int(rel.insertion_axis[i, j])]}
+        for i, j in np.argwhere(rel.insertion)
+    ]
+    return {
+        "format": FORMAT,
+        "units": rel.units,
+        "parts": [
+            {"name": name, "kind": kind} for name, kind in zip(rel.names, rel.kinds, strict=True)
+        ],
+        "frame": {
+            "up": rel.frame.up,
+            "model_to_assembly": rel.frame.model_to_assembly.tolist(),
+            "direction_vectors_model": {
+                label: vector.tolist()
+                for label, vector in zip(DIRECTIONS, rel.frame.vectors_in_model(), strict=True)
+            },
+        },
+        "tolerances": {
+            "contact": _round(rel.contact_tolerance),
+            "penetration": _round(rel.penetration_tolerance),
+        },
+        "free": {label: _bits(rel.free[d]) for d, label in enumerate(DIRECTIONS)},
+        "contact": _bits(rel.contact),
+        "cfree": {label: _bits(rel.cfree[m]) for m, label in enumerate(MOTIONS)},
+        "C": rel.C.tolist(),
+        "insertions": insertions,
+        "contacts": pairs,
+        "deformations": [
+            {
+                "part": d.part,
+                "kind": d.kind,
+                "kind_source": d.kind_source,
+                "factor": None if d.factor is None else _round(d.factor),
+                "freed": list(d.freed),
+                "end_pieces": list(d.end_pieces),
+                "note": d.note,
+            }
+            for d in rel.deformations
+        ],
+        "warnings": list(rel.warnings),
+        "timings": {stage: round(seconds, 4) for stage, seconds in rel.timings},
+    }
+
+
+def relations_to_json(rel: Relations) -> str:
+    """Serialise ``rel`` as the text of a ``relations.json`` file."""
+    return json.dumps(relations_to_dict(rel), indent=1) + "\n"
+
+
+def write_relations(rel: Relations, path: str | Path) -> None:
+    """Write ``rel`` to ``path`` as ``relations.json``."""
+    Path(path).write_text(relations_to_json(rel), encoding="utf-8")
+
+
+def read_relations(path: str | Path) -> Relations:
+    """Read and validate a ``relations.json`` file.
+
+    Raises
+    ------
+    RelationsError
+        Naming the file and what is wrong with it.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise RelationsError(f"{path}: cannot read ({error.strerror})") from None
+    try:
+        return relations_from_json(text)
+    except RelationsError as error:
+        raise RelationsError(f"{path}: {error}") from None
+
+
+def relations_from_json(text: str) -> Relations:
+    """Parse the text of a ``relations.json`` file into ``Relations``."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise RelationsError(f"not JSON ({error.msg} at line {error.lineno})") from None
+    return relations_from_dict(data)
+
+
+def _field(data: dict[str, Any], key: str, kind: type | tuple[type, ...], where: str = "") -> Any:
+    if not isinstance(data, dict) or key not in data:
+        raise RelationsError(f"missing field {where + key!r}")
+    value = data[key]
+    if not isinstance(value, kind):
+        raise RelationsError(f"field {where + key!r} has the wrong type ({type(value).__name__})")
+    return value
+
+
+def _parse_bits(rows: Any, n: int, name: str) -> npt.NDArray[np.bool_]:
+    if not isinstance(rows, list) or len(rows) != n:
+        raise RelationsError(f"{name} must be a list of {n} rows")
+    out = np.zeros((n, n), bool)
+    for i, row in enumerate(rows):
+        if not isinstance(row, str) or len(row) != n or set(row) - {"0", "1"}:
+            raise RelationsError(f"{name} row {i} must be a string of {n} characters 0 or 1")
+        out[i] = [c == "1" for c in row]
+    return out
+
+
+def relations_from_dict(data: Any) -> Relations:
+    """Build ``Relations`` from the dictionary of a ``relations.json`` file, validating it."""
+    if not isinstance(data, dict):
+        raise RelationsError("the top level must be a JSON object")
+    fmt = data.get("format")
+    if fmt != FORMAT:
+        raise RelationsError(f"format is {fmt!r}, expected {FORMAT!r}")
+    parts = _field(data, "parts", list)
+    names, kinds = [], []
+    for k, part in enumerate(parts):
+        names.append(_field(part, "name", str, f"parts[{k}]."))
+        kinds.append(_field(part, "kind", str, f"parts[{k}]."))
+    n = len(names)
+    if n == 0:
+        raise RelationsError("no parts")
+    index = {name: k for k, name in enumerate(names)}
+
+    def part_index(name: Any, where: str) -> int:
+        if name not in index:
+            raise RelationsError(f"{where} names unknown part {name!r}")
+        return index[name]
+
+    frame_data = _field(data, "frame", dict)
+    frame = Frame(_field(frame_data, "up", str, "frame."))
+    free_data = _field(data, "free", dict)
+    free = np.array(
+        [_parse_bits(free_data.get(label), n, f"free[{label!r}]") for label in DIRECTIONS]
+    )
+    cfree_data = _field(data, "cfree", dict)
+    cfree = np.array(
+        [_parse_bits(cfree_data.get(label), n, f"cfree[{label!r}]") for label in MOTIONS]
+    )
+    contact = _parse_bits(data.get("contact"), n, "contact")
+    C_rows = _field(data, "C", list)
+    try:
+        C = np.array(C_rows, dtype=np.int64)
+    except (TypeError, ValueError):
+        raise RelationsError("C must be a list of integer rows") from None
+    if C.shape != (n, n) or not all(isinstance(v, int) for row in C_rows for v in row):
+        raise RelationsError(f"C must be {n} rows of {n} integers")
+    insertion = np.zeros((n, n), bool)
+    axis = np.full((n, n), -1, np.int64)
+    for k, item in enumerate(_field(data, "insertions", list)):
+        i = part_index(_field(item, "part", str, f"insertions[{k}]."), f"insertions[{k}]")
+        j = part_index(_field(item, "into", str, f"insertions[{k}]."), f"insertions[{k}]")
+        label = _field(item, "axis", str, f"insertions[{k}].")
+        if label not in AXES:
+            raise RelationsError(f"insertions[{k}].axis is {label!r}, expected x, y or z")
+        insertion[i, j] = True
+        axis[i, j] = AXES.index(label)
+    centroid = np.full((n, n, 3), np.nan)
+    overlap = np.zeros((n, n))
+    for k, item in enumerate(data.get("contacts", [])):
+        i = part_index(_field(item, "a", str, f"contacts[{k}]."), f"contacts[{k}]")
+        j = part_index(_field(item, "b", str, f"contacts[{k}]."), f"contacts[{k}]")
+        point = item.get("centroid")
+        if point is not None:
+            if (
+                not isinstance(point, list)
+                or len(point) != 3
+                or not all(isinstance(v, int | float) and math.isfinite(v) for v in point)
+            ):
+                raise RelationsError(f"contacts[{k}].centroid must be 3 finite numbers")
+            centroid[i, j] = centroid[j, i] = point
+        depth = item.get("overlap", 0.0)
+        if not isinstance(depth, int | float) or depth < 0:
+            raise RelationsError(f"contacts[{k}].overlap must be a number >= 0")
+        overlap[i, j] = overlap[j, i] = depth
+    tolerances = data.get("tolerances", {})
+    deformations = tuple(
+        Deformation(
+            part=str(_field(d, "part", str, f"deformations[{k}].")),
+            kind=str(_field(d, "kind", str, f"deformations[{k}].")),
+            kind_source=str(d.get("kind_source", "file")),
+            factor=d.get("factor"),
+            freed=tuple(d.get("freed", ())),
+            end_pieces=tuple(d.get("end_pieces", ())),
+            note=str(d.get("note", "")),
+        )
+        for k, d in enumerate(data.get("deformations", []))
+    )
+    timings = data.get("timings", {})
+    return Relations(
+        names=tuple(names),
+        kinds=tuple(kinds),
+        frame=frame,
+        free=free,
+        contact=contact,
+        cfree=cfree,
+        C=C,
+        insertion=insertion,
+        insertion_axis=axis,
+        contact_centroid=centroid,
+        overlap=overlap,
+        contact_tolerance=float(tolerances.get("contact", 0.0)),
+        penetration_tolerance=float(tolerances.get("penetration", 0.0)),
+        units=str(data.get("units", "mm")),
+        deformations=deformations,
+        warnings=tuple(str(w) for w in data.get("warnings", [])),
+        timings=tuple((str(k), float(v)) for k, v in timings.items()),
+    )

@@ -1,0 +1,285 @@
+"""The ``Relations`` value: the part-pair matrices the planner needs, in the assembly frame."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from asgen.directions import AXES, DIRECTIONS, direction_vectors
+from asgen.errors import RelationsError
+
+_MODEL_AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+
+
+def _readonly(array: npt.ArrayLike, dtype: type | np.dtype) -> np.ndarray:
+    out = np.array(array, dtype=dtype, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class Frame:
+    """The assembly frame: +z is up, x and y follow the model's own axes.
+
+    Parameters
+    ----------
+    up : str
+        The model axis that points up (``"+y"`` for the WRS models).
+
+    Examples
+    --------
+    >>> frame = Frame("+y")
+    >>> frame.model_to_assembly.tolist()
+    [[1, 0, 0], [0, 0, -1], [0, 1, 0]]
+    >>> frame.vectors_in_model()[4].tolist()  # assembly +z is model +y
+    [0.0, 1.0, 0.0]
+    """
+
+    up: str
+
+    def __post_init__(self) -> None:
+        if self.up not in _MODEL_AXES:
+            raise RelationsError(f"up axis {self.up!r} is not one of {', '.join(_MODEL_AXES)}")
+
+    @property
+    def model_to_assembly(self) -> npt.NDArray[np.int64]:
+        """Signed permutation ``R`` with ``v_assembly = R @ v_model``, ``(3, 3) int``."""
+        axes = np.eye(3, dtype=np.int64)
+        up_index = AXES.index(self.up[1])
+        z = axes[up_index] * (1 if self.up[0] == "+" else -1)
+        x = axes[min(k for k in range(3) if k != up_index)]
+        y = np.cross(z, x)
+        rotation = np.array([x, y, z])
+        rotation.flags.writeable = False
+        return rotation
+
+    def vectors_in_model(self) -> npt.NDArray[np.float64]:
+        """Return the six direction unit vectors in model coordinates, ``(6, 3) float``."""
+        vectors = direction_vectors() @ self.model_to_assembly.astype(float)
+        vectors.flags.writeable = False
+        return vectors
+
+    def to_assembly(self, points: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Express model-coordinate points or vectors ``(..., 3)`` in the assembly frame."""
+        return np.asarray(points, dtype=float) @ self.model_to_assembly.T.astype(float)
+
+
+@dataclass(frozen=True, slots=True)
+class Deformation:
+    """What asgen did with one deformable part.
+
+    Parameters
+    ----------
+    part : str
+        The part name.
+    kind : {"ring", "string"}
+        Its kind.
+    kind_source : {"name", "file"}
+        Whether the kind was guessed from the name or set in ``asgen.toml``.
+    factor : float or None
+        Ring parts: the adopted radial scale factor (> 1 expands, < 1 contracts);
+        None when no factor in the searched range frees the ring.
+    freed : tuple of str
+        Ring parts: the motion labels that became free against a touching part at ``factor``.
+    end_pieces : tuple of str
+        String parts: how the rigid end pieces were found (one description per piece).
+    note : str
+        Anything a user should know (why no factor was found, ...).
+    """
+
+    part: str
+    kind: str
+    kind_source: str
+    factor: float | None = None
+    freed: tuple[str, ...] = ()
+    end_pieces: tuple[str, ...] = ()
+    note: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Relations:
+    """Part-pair relations of an assembly, with the meanings of DESIGN.md.
+
+    All direction and motion indices are in the assembly frame; parts are in load order.
+
+    Parameters
+    ----------
+    names : tuple of str
+        Part names, ``n`` of them.
+    kinds : tuple of str
+        Part kinds (``rigid``, ``ring``, ``string``).
+    frame : Frame
+        The assembly frame.
+    free : (6, n, n) bool
+        ``free[d, i, j]``: i translated along d to infinity never penetrates j.
+    contact : (n, n) bool
+        Surfaces within the contact tolerance, or overlapping. Symmetric, false diagonal.
+    cfree : (12, n, n) bool
+        ``cfree[m, i, j]``: infinitesimal motion m of i relative to j does not penetrate j.
+        Meaningful where in contact; true elsewhere and on the diagonal.
+    C : (n, n) int
+        Degree of constraint, ``12 - sum_m cfree[m]`` where in contact, else 0. Symmetric.
+    insertion : (n, n) bool
+        ``insertion[i, j]``: i is inserted into j.
+    insertion_axis : (n, n) int
+        The axis (0, 1, 2 for x, y, z) of each insertion, -1 elsewhere.
+    contact_centroid : (n, n, 3) float
+        Centroid of the contact surface in model coordinates, NaN where not in contact.
+    overlap : (n, n) float
+        Depth by which the pair overlaps in the assembled pose (0 where it does not).
+    contact_tolerance, penetration_tolerance : float
+        The tolerances used, in model units.
+    units : str
+        Model length unit.
+    deformations : tuple of Deformation
+        One entry per deformable part.
+    warnings : tuple of str
+        What the computation noticed and carried on past.
+    timings : tuple of (str, float)
+        Seconds per stage.
+    """
+
+    names: tuple[str, ...]
+    kinds: tuple[str, ...]
+    frame: Frame
+    free: npt.NDArray[np.bool_]
+    contact: npt.NDArray[np.bool_]
+    cfree: npt.NDArray[np.bool_]
+    C: npt.NDArray[np.int64]
+    insertion: npt.NDArray[np.bool_]
+    insertion_axis: npt.NDArray[np.int64]
+    contact_centroid: npt.NDArray[np.float64]
+    overlap: npt.NDArray[np.float64]
+    contact_tolerance: float = 0.0
+    penetration_tolerance: float = 0.0
+    units: str = "mm"
+    deformations: tuple[Deformation, ...] = ()
+    warnings: tuple[str, ...] = ()
+    timings: tuple[tuple[str, float], ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        n = len(self.names)
+        setter = object.__setattr__
+        for name, dtype in (
+            ("free", bool),
+            ("contact", bool),
+            ("cfree", bool),
+            ("C", np.int64),
+            ("insertion", bool),
+            ("insertion_axis", np.int64),
+            ("contact_centroid", float),
+            ("overlap", float),
+        ):
+            setter(self, name, _readonly(getattr(self, name), dtype))
+        validate_relations(self, n)
+
+    @property
+    def n(self) -> int:
+        """Number of parts."""
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        """Return the index of the part called ``name``."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise RelationsError(f"no part named {name!r}") from None
+
+    @classmethod
+    def from_matrices(
+        cls,
+        names: tuple[str, ...] | list[str],
+        free: npt.ArrayLike,
+        C: npt.ArrayLike | None = None,
+        insertion: npt.ArrayLike | None = None,
+        contact: npt.ArrayLike | None = None,
+        up: str = "+z",
+        kinds: tuple[str, ...] | None = None,
+    ) -> Relations:
+        """Build relations by hand, for planning without geometry.
+
+        ``contact`` defaults to ``C > 0``; ``cfree`` is filled as all free (it is not
+        used by the planner); centroids are NaN and overlaps zero.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> free = np.ones((6, 2, 2), bool)
+        >>> free[5, 1, 0] = free[4, 0, 1] = False  # part 1 sits on part 0
+        >>> rel = Relations.from_matrices(["base", "lid"], free, C=[[0, 5], [5, 0]])
+        >>> rel.contact.tolist()
+        [[False, True], [True, False]]
+        """
+        names = tuple(names)
+        n = len(names)
+        C_arr = np.zeros((n, n), np.int64) if C is None else np.asarray(C, np.int64)
+        contact_arr = (C_arr > 0) if contact is None else np.asarray(contact, bool)
+        insertion_arr = np.zeros((n, n), bool) if insertion is None else np.asarray(insertion, bool)
+        return cls(
+            names=names,
+            kinds=kinds or ("rigid",) * n,
+            frame=Frame(up),
+            free=np.asarray(free, bool),
+            contact=contact_arr,
+            cfree=np.ones((12, n, n), bool),
+            C=C_arr,
+            insertion=insertion_arr,
+            insertion_axis=np.where(insertion_arr, 2, -1),
+            contact_centroid=np.full((n, n, 3), np.nan),
+            overlap=np.zeros((n, n)),
+        )
+
+
+def validate_relations(rel: Relations, n: int) -> None:
+    """Check shapes and the identities of DESIGN.md; raise ``RelationsError`` on the first fault."""
+    if len(set(rel.names)) != n:
+        raise RelationsError("part names are not unique")
+    if len(rel.kinds) != n:
+        raise RelationsError(f"{len(rel.kinds)} kinds for {n} parts")
+    shapes = {
+        "free": (6, n, n),
+        "contact": (n, n),
+        "cfree": (12, n, n),
+        "C": (n, n),
+        "insertion": (n, n),
+        "insertion_axis": (n, n),
+        "contact_centroid": (n, n, 3),
+        "overlap": (n, n),
+    }
+    for name, shape in shapes.items():
+        got = getattr(rel, name).shape
+        if got != shape:
+            raise RelationsError(f"{name} has shape {got}, expected {shape} for {n} parts")
+    opposite = np.arange(6) ^ 1
+    bad = np.argwhere(rel.free != rel.free[opposite].transpose(0, 2, 1))
+    if len(bad):
+        d, i, j = bad[0]
+        raise RelationsError(
+            f"free[{DIRECTIONS[d]}, {rel.names[i]}, {rel.names[j]}] differs from "
+            f"free[{DIRECTIONS[d ^ 1]}, {rel.names[j]}, {rel.names[i]}]"
+        )
+    if not rel.free[:, np.arange(n), np.arange(n)].all():
+        raise RelationsError("free must be true on the diagonal")
+    if (rel.contact != rel.contact.T).any() or rel.contact.diagonal().any():
+        raise RelationsError("contact must be symmetric with a false diagonal")
+    bad = np.argwhere(rel.cfree != rel.cfree[np.arange(12) ^ 1].transpose(0, 2, 1))
+    if len(bad):
+        m, i, j = bad[0]
+        raise RelationsError(
+            f"cfree[{m}, {rel.names[i]}, {rel.names[j]}] differs from "
+            f"cfree[{m ^ 1}, {rel.names[j]}, {rel.names[i]}]"
+        )
+    if (rel.C != rel.C.T).any():
+        i, j = np.argwhere(rel.C != rel.C.T)[0]
+        raise RelationsError(f"C is not symmetric at ({rel.names[i]}, {rel.names[j]})")
+    if rel.C.min(initial=0) < 0 or rel.C.max(initial=0) > 12:
+        raise RelationsError("C values must lie in 0..12")
+    if rel.C.diagonal().any() or (rel.C[~rel.contact] != 0).any():
+        raise RelationsError("C must be 0 on the diagonal and where parts are not in contact")
+    if rel.insertion.diagonal().any() or (rel.insertion & rel.insertion.T).any():
+        raise RelationsError("insertion must have a false diagonal and never hold both ways")
+    axis = rel.insertion_axis
+    if ((axis >= 0) != rel.insertion).any() or axis.max(initial=-1) > 2:
+        raise RelationsError("insertion_axis must be 0..2 exactly where insertion holds, else -1")
