@@ -13,14 +13,21 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 from rich.table import Table
+from rich.text import Text
 
-from asgen.errors import AsgenError
+from asgen.errors import AsgenError, InfeasibleError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from asgen.planning.values import Front, PlanOptions
+    from asgen.relations import Relations
 
 app = typer.Typer(
     name="asgen",
@@ -70,8 +77,9 @@ def write_atomically(path: Path, text: str) -> None:
 
 
 def _print_warnings(warnings: tuple[str, ...], limit: int = 12) -> None:
+    warnings = tuple(dict.fromkeys(warnings))  # the loader and the relations may both say it
     for line in warnings[:limit]:
-        err.print(f"[yellow]warning:[/] {line}", soft_wrap=True)
+        err.print(Text.assemble(("warning: ", "yellow"), line), soft_wrap=True)
     if len(warnings) > limit:
         err.print(f"[yellow]warning:[/] ... and {len(warnings) - limit} more (see the JSON output)")
 
@@ -153,15 +161,244 @@ def print_relations_summary(rel: object, seconds: float) -> None:
     out.print(table)
 
 
+DEMO_MODEL = "wrs2020_belt_drive"
+
+ModelArgument = Annotated[
+    Path, typer.Argument(help="A folder of part meshes, one CAD file, or a relations.json.")
+]
+Seed = Annotated[
+    int, typer.Option(help="Seed of the first run; the same seed gives the same plan.")
+]
+Runs = Annotated[int, typer.Option(help="Independent GA runs (the paper: 10).")]
+Generations = Annotated[int, typer.Option(help="Generations per run (the paper: 100).")]
+Population = Annotated[
+    int | None, typer.Option(help="Chromosomes per generation (default: the number of parts).")
+]
+PaperRule = Annotated[
+    bool,
+    typer.Option(
+        "--paper-rule",
+        help="Feasibility by free directions only (the paper); by default every part after the "
+        "first must also touch a part placed before it.",
+    ),
+]
+
+
+def _relations_of(model: Path, progress: ProgressCallback) -> Relations:
+    """Read ``model`` as relations.json, or load the CAD model and compute its relations."""
+    from asgen.relations.io import read_relations
+
+    if model.suffix.lower() == ".json":
+        return read_relations(model)
+    from asgen.model import load_assembly
+    from asgen.relations import compute_relations
+
+    assembly = load_assembly(model)
+    rel = compute_relations(assembly, progress=progress)
+    _print_warnings(assembly.warnings + rel.warnings)
+    return rel
+
+
+def _plan_and_write(
+    model: Path, output: Path, options: PlanOptions, title: str | None = None
+) -> None:
+    from asgen.planning.io import dumps_plan
+    from asgen.planning.plan import plan
+    from asgen.relations.io import relations_to_json
+
+    start = time.perf_counter()
+    with progress_bar() as progress:
+        rel = _relations_of(model, progress)
+        relations_seconds = time.perf_counter() - start
+        front = plan(rel, options, progress=progress)
+    plan_text = dumps_plan(front, rel)
+    write_atomically(output / "relations.json", relations_to_json(rel))
+    write_atomically(output / "plan.json", plan_text)
+    _print_front(rel, front, relations_seconds, time.perf_counter() - start, title)
+    out.print(f"wrote {output / 'plan.json'} and {output / 'relations.json'}")
+
+
+def _print_front(
+    rel: Relations, front: Front, relations_seconds: float, seconds: float, title: str | None
+) -> None:
+    from asgen.directions import DIRECTIONS
+
+    best = front.best_plan
+    table = Table(title=title or "best plan (highest Fitness 1 + Fitness 2)")
+    table.add_column("step", justify="right")
+    table.add_column("part")
+    table.add_column("direction")
+    table.add_column("CSTD", justify="right")
+    for k, (part, direction) in enumerate(zip(best.order, best.dirs, strict=True)):
+        table.add_row(str(k + 1), rel.names[part], DIRECTIONS[direction], str(best.cstd[k]))
+    out.print(table)
+    population = front.options.population_for(front.n)
+    final_feasible = sum(int(h.feasible[-1]) for h in front.history)
+    final_total = population * len(front.history)
+    summary = Table(show_header=False, box=None)
+    summary.add_row(
+        "best plan",
+        f"Fitness 1 (insertion) {best.insertion:g}, Fitness 2 (constraint) {best.constraint:g}; "
+        f"alpha {best.alpha}, beta {best.beta}, direction changes {best.direction_changes}, "
+        f"max CSTD {best.max_cstd}",
+    )
+    summary.add_row("front", f"{len(front.plans)} Pareto-optimal plans, all feasible")
+    if final_total:
+        summary.add_row(
+            "feasible plans",
+            f"{final_feasible}/{final_total} of the final populations "
+            f"({100 * final_feasible / final_total:.0f}%)",
+        )
+    ratio = front.hypervolume_ratio
+    summary.add_row(
+        "hypervolume GA/exact",
+        "not computed (model above the exact bound)" if ratio is None else f"{100 * ratio:.1f}%",
+    )
+    hood = front.neighbourhood
+    if hood is not None:
+        summary.add_row(
+            "neighbourhood",
+            f"{hood.n_feasible}/{hood.n_moves} single-part moves feasible; "
+            + ("one dominates the best plan" if hood.dominated else "none dominates the best plan"),
+        )
+    stages = [("relations", relations_seconds), *front.timings]
+    summary.add_row(
+        "time",
+        f"{seconds:.2f} s (" + ", ".join(f"{stage} {t:.2f}s" for stage, t in stages) + ")",
+    )
+    out.print(summary)
+
+
+def _plan_options(
+    seed: int, runs: int, generations: int, population: int | None, paper_rule: bool
+) -> PlanOptions:
+    from asgen.planning.values import PlanOptions
+
+    return PlanOptions(
+        seed=seed,
+        runs=runs,
+        generations=generations,
+        population=population,
+        connected=not paper_rule,
+    )
+
+
+@app.command("plan")
+def plan_command(
+    model: ModelArgument,
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="Folder for plan.json and relations.json.")
+    ] = Path("asgen-plan"),
+    seed: Seed = 0,
+    runs: Runs = 10,
+    generations: Generations = 100,
+    population: Population = None,
+    paper_rule: PaperRule = False,
+) -> None:
+    """Plan Pareto-optimal assembly sequences of MODEL; write OUT/plan.json and relations.json."""
+    options = _plan_options(seed, runs, generations, population, paper_rule)
+    _plan_and_write(model, output, options)
+
+
+@app.command()
+def demo(
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output folder.")] = Path(
+        "asgen-demo"
+    ),
+    seed: Seed = 0,
+) -> None:
+    """Plan the bundled WRS 2020 belt-drive unit (16 parts, a rubber belt); write ./asgen-demo/."""
+    from importlib.resources import as_file, files
+
+    resource = files("asgen") / "data" / DEMO_MODEL
+    with as_file(resource) as model:
+        out.print(f"planning the bundled model {DEMO_MODEL} (World Robot Summit 2020, MIT licence)")
+        _plan_and_write(Path(model), output, _plan_options(seed, 10, 100, None, False))
+
+
+@app.command()
+def check(
+    model: ModelArgument,
+    sequence: Annotated[
+        Path,
+        typer.Argument(
+            help="A plan.json, or a text file with one 'part direction' per line (# comments)."
+        ),
+    ],
+    paper_rule: PaperRule = False,
+) -> None:
+    """Check sequences against MODEL: per step, feasibility and blocking parts; both fitness values.
+
+    Exits with 1 when a checked sequence is infeasible.
+    """
+    from asgen.planning.io import read_plan, read_sequence, sequences_for
+
+    with progress_bar() as progress:
+        rel = _relations_of(model, progress)
+    if sequence.suffix.lower() == ".json":
+        orders, dirs = sequences_for(read_plan(sequence), rel)
+    else:
+        order, direction = read_sequence(sequence, rel)
+        orders, dirs = order[None], direction[None]
+    all_feasible = True
+    for k in range(len(orders)):
+        label = f"sequence {k + 1} of {len(orders)}" if len(orders) > 1 else "sequence"
+        all_feasible &= _print_check(rel, orders[k], dirs[k], not paper_rule, label)
+    if not all_feasible:
+        raise typer.Exit(1)
+
+
+def _print_check(
+    rel: Relations, order: np.ndarray, dirs: np.ndarray, connected: bool, label: str
+) -> bool:
+    from asgen.directions import DIRECTIONS
+    from asgen.planning.check import check_sequence
+
+    report = check_sequence(rel, order, dirs, connected)
+    ev = report.evaluation
+    table = Table(title=label)
+    for column in ("step", "part", "direction", "feasible", "blocked by", "CSTD"):
+        table.add_column(column, justify="right" if column in ("step", "CSTD") else "left")
+    for k, step in enumerate(report.steps):
+        problems = []
+        if step.blocked_by:
+            problems.append(", ".join(rel.names[j] for j in step.blocked_by))
+        if connected and not step.connected:
+            problems.append("touches no placed part")
+        table.add_row(
+            str(k + 1),
+            rel.names[step.part],
+            DIRECTIONS[step.direction],
+            "no" if problems else "yes",
+            "; ".join(problems),
+            str(step.cstd),
+        )
+    out.print(table)
+    feasible = bool(ev.feasible[0])
+    out.print(
+        f"{'feasible' if feasible else 'INFEASIBLE'}: Fitness 1 (insertion) {ev.insertion[0]:g}, "
+        f"Fitness 2 (constraint) {ev.constraint[0]:g}; alpha {ev.alpha[0]}, beta {ev.beta[0]}, "
+        f"direction changes {ev.direction_changes[0]}, max CSTD {ev.max_cstd[0]}"
+    )
+    return feasible
+
+
 @app.callback()
 def _root() -> None:
     """Assembly sequences a robot can execute, from an assembled 3D CAD model."""
 
 
 def main() -> None:
-    """Run the command line; asgen's own errors end it with one line and exit code 2."""
+    """Run the command line.
+
+    Bad input ends it with one line and exit code 2; a model with no feasible sequence with
+    one line naming the parts that lock each other and exit code 3.
+    """
     try:
         app()
+    except InfeasibleError as error:
+        err.print(Text.assemble(("no feasible sequence: ", "red"), str(error)), soft_wrap=True)
+        sys.exit(3)
     except AsgenError as error:
-        err.print(f"[red]error:[/] {error}", soft_wrap=True, markup=False)
+        err.print(Text.assemble(("error: ", "red"), str(error)), soft_wrap=True)
         sys.exit(2)

@@ -1,0 +1,98 @@
+"""Time the relations of the WRS belt drive and of synthetic assemblies of 25-100 parts.
+
+Run: ``/tmp/venv/bin/python benchmarks/bench_relations.py [--repeat 3] [--sizes 25 50 100]``.
+Prints one row per model: parts, triangles, pairs in contact, seconds per stage and in total
+(best of the repeats), the targets (WRS under 5 s, 100 parts under 60 s), then how the time
+grows with the number of parts. Models: the WRS belt drive with every part rigid, and as
+loaded (the belt a ring: the ``deform`` stage); ``blocks n`` (``tests/assemblies.py``
+``block_grid``: drilled blocks with pins on a base plate) and ``pegs n``
+(``asgen.synth.drive_units.build_peg_grid``: blocks, pegs and collars), if available.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from asgen.model import Assembly, Part  # noqa: E402
+from asgen.relations import compute_relations  # noqa: E402
+from assemblies import block_grid  # noqa: E402
+
+STAGES = ("frame", "prepare", "contact", "deform", "free", "cfree", "insertion")
+TARGETS = {"wrs2020 rigid": 5.0, "wrs2020 belt ring": 5.0, "blocks 100": 60.0, "pegs 100": 60.0}
+
+
+def _wrs() -> list[tuple[str, Assembly]]:
+    from asgen.model.load import load_assembly
+
+    path = ROOT.parent / "shared" / "data" / "wrs2020_belt_drive"
+    if not path.is_dir():
+        path = ROOT / "src" / "asgen" / "data" / "wrs2020_belt_drive"
+    if not path.is_dir():
+        return []
+    loaded = load_assembly(path)
+    rigid = Assembly(tuple(Part(p.name, p.mesh, source=p.source) for p in loaded.parts))
+    return [("wrs2020 rigid", rigid), ("wrs2020 belt ring", loaded)]
+
+
+def _pegs(n: int) -> Assembly | None:
+    try:
+        from asgen.synth.drive_units import build_peg_grid
+    except ImportError:
+        return None
+    return build_peg_grid(n)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--sizes", type=int, nargs="*", default=[25, 50, 100])
+    args = parser.parse_args()
+    models = _wrs()
+    models += [(f"blocks {n}", block_grid(n)) for n in args.sizes]
+    models += [(f"pegs {n}", a) for n in args.sizes if (a := _pegs(n)) is not None]
+    header = (
+        f"{'model':18s} {'parts':>5s} {'tris':>7s} {'contacts':>8s} "
+        + " ".join(f"{s:>9s}" for s in STAGES)
+        + f" {'total':>7s}  target"
+    )
+    print(header)
+    print("-" * len(header))
+    growth: dict[str, list[tuple[int, float]]] = {}
+    for name, assembly in models:
+        best: dict[str, float] = {}
+        best_total = math.inf
+        contacts = 0
+        for _ in range(args.repeat):
+            start = time.perf_counter()
+            rel = compute_relations(assembly)
+            total = time.perf_counter() - start
+            if total < best_total:
+                best_total, best = total, dict(rel.timings)
+                contacts = int(rel.contact.sum() // 2)
+        tris = sum(len(p.mesh.faces) for p in assembly.parts)
+        target = TARGETS.get(name)
+        ok = "ok" if target is not None and best_total < target else "SLOW"
+        verdict = "" if target is None else f"< {target:.0f} s {ok}"
+        stages = " ".join(f"{best[s]:9.3f}" if s in best else f"{'-':>9s}" for s in STAGES)
+        row = f"{name:18s} {assembly.n:5d} {tris:7d} {contacts:8d} {stages}"
+        print(f"{row} {best_total:7.2f}  {verdict}")
+        family = name.split()[0]
+        if family in ("blocks", "pegs"):
+            growth.setdefault(family, []).append((assembly.n, best_total))
+    print()
+    for family, rows in growth.items():
+        if len(rows) >= 2:
+            (n0, t0), (n1, t1) = rows[0], rows[-1]
+            slope = math.log(t1 / t0) / math.log(n1 / n0)
+            print(f"growth ({family}): time ~ n^{slope:.2f} from {n0} to {n1} parts")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,5 @@
+"""``python -m asgen``: the command line."""
+
+from asgen.cli import main
+
+main()

@@ -1,0 +1,350 @@
+"""``asgen.toml``: the optional settings file beside a model.
+
+Where it is: for a folder of meshes, ``FOLDER/asgen.toml``; for a single file (STEP, GLB, ...),
+``asgen.toml`` in the same folder as the file. Every key is optional; unknown keys, wrong types
+and bad values are errors that name the file and the key.
+
+Schema (every value shown is an example, not the default)::
+
+    units = "mm"              # what the mesh numbers mean: "mm" (default), "cm", "m", "um",
+                              # "inch" ("in" is the same), "ft". Meshes are NOT rescaled: the
+                              # assembly keeps model units and reports them in
+                              # Assembly.units. STEP/IGES and 3MF carry their own units:
+                              # STEP/IGES are read in mm, 3MF in its declared unit, and
+                              # `units` is then ignored with a warning if it disagrees.
+    up = "+y"                 # "+x" "-x" "+y" "-y" "+z" "-z" (model axis pointing up), or
+                              # "auto" (default): found from the stable pose.
+    exclude = ["17_m4_screw", "m3_*"]   # parts to leave out, fnmatch patterns (* ? [seq]),
+                              # case-sensitive, matched against part names; a pattern that
+                              # matches nothing is a warning.
+
+    [tolerances]              # in model units, >= 0; default: chosen by the relations stage
+    contact = 0.1             # surfaces closer than this touch
+    penetration = 0.05        # overlap allowed before a motion counts as blocked
+
+    [tessellation]            # STEP/IGES only
+    linear_deflection = 0.05  # chord error in mm, > 0; default: 0.1 % of each part's
+                              # bounding-box diagonal, at most 0.01 % of the assembly's
+    angular_deflection = 0.2  # radians in (0, 1.5]; default 0.2 (about 32 segments a circle)
+
+    [parts.06_belt]           # one table per part, by exact part name (quote names with
+    kind = "ring"             # dots or spaces: [parts."m6 nut"]); "rigid", "ring", "string"
+    [parts.motor_cable]
+    kind = "string"
+    end_pieces = ["shell:0", "shell:-1"]
+
+``end_pieces`` (string-like parts only) names the rigid end pieces (plugs, pins) of the part as
+shells of its mesh: ``"shell:K"`` is the K-th connected piece of the part's mesh, counted from 0
+in the order the pieces first appear in the file (their first triangle); negative K counts from
+the end as in Python (``"shell:-1"`` is the last). ``asgen.model.part_shells`` lists the shells
+in that order and ``asgen.model.end_piece_meshes`` resolves a part's end pieces. With no
+``end_pieces`` the deformable stage decides on its own (e.g. the regions touching other parts).
+Settings in the file override what the part name suggests (``Part.kind_source == "file"``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from asgen.directions import DIRECTIONS
+from asgen.errors import ModelError
+
+CONFIG_NAME = "asgen.toml"
+"""File name of the settings file."""
+
+UNITS: dict[str, str] = {
+    "mm": "mm",
+    "millimeter": "mm",
+    "millimetre": "mm",
+    "cm": "cm",
+    "m": "m",
+    "meter": "m",
+    "metre": "m",
+    "um": "um",
+    "micron": "um",
+    "inch": "inch",
+    "in": "inch",
+    "ft": "ft",
+    "foot": "ft",
+}
+"""Accepted spellings of a length unit, mapped to the name asgen reports."""
+
+_KINDS = ("rigid", "ring", "string")
+_TOP_KEYS = ("units", "up", "exclude", "tolerances", "tessellation", "parts")
+_END_PIECE = re.compile(r"shell:(-?\d+)\Z")
+
+
+@dataclass(frozen=True, slots=True)
+class PartConfig:
+    """Settings of one part from ``[parts.NAME]``.
+
+    Parameters
+    ----------
+    name : str
+        The exact part name.
+    kind : {"rigid", "ring", "string"} or None
+        The kind the file gives, or None if it gives none.
+    end_pieces : tuple of str
+        End-piece selectors (``"shell:K"``) for a string-like part.
+    """
+
+    name: str
+    kind: str | None = None
+    end_pieces: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class ModelConfig:
+    """Validated contents of an ``asgen.toml`` (all None / empty when there is none).
+
+    Parameters
+    ----------
+    units : str or None
+        Length unit of the mesh numbers (a value of ``UNITS``), or None (mm).
+    up : str or None
+        Up axis as a model axis label (``"+y"``), or None to find it.
+    contact_tolerance, penetration_tolerance : float or None
+        Tolerances in model units, or None for the defaults.
+    linear_deflection : float or None
+        STEP/IGES chord error in model units, or None for the size-relative default.
+    angular_deflection : float or None
+        STEP/IGES angular deflection in radians, or None for the default.
+    exclude : tuple of str
+        Glob patterns of part names to leave out.
+    parts : tuple of PartConfig
+        Per-part settings, in file order.
+    source : str
+        The file read, or ``""`` when the settings were made in code.
+    """
+
+    units: str | None = None
+    up: str | None = None
+    contact_tolerance: float | None = None
+    penetration_tolerance: float | None = None
+    linear_deflection: float | None = None
+    angular_deflection: float | None = None
+    exclude: tuple[str, ...] = ()
+    parts: tuple[PartConfig, ...] = field(default=())
+
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        where = self.source or "config"
+        if self.units is not None and self.units not in UNITS.values():
+            raise ModelError(
+                f"{where}: units {self.units!r} is not one of "
+                f"{', '.join(sorted(set(UNITS.values())))}"
+            )
+        if self.up is not None and self.up not in DIRECTIONS:
+            raise ModelError(f"{where}: up {self.up!r} is not one of {', '.join(DIRECTIONS)}")
+        names = [p.name for p in self.parts]
+        if len(set(names)) != len(names):
+            raise ModelError(f"{where}: a part is configured twice")
+        for p in self.parts:
+            if p.kind is not None and p.kind not in _KINDS:
+                raise ModelError(
+                    f"{where}: parts.{p.name}.kind {p.kind!r} is not one of {', '.join(_KINDS)}"
+                )
+            for piece in p.end_pieces:
+                if not _END_PIECE.match(piece):
+                    raise ModelError(
+                        f"{where}: parts.{p.name}.end_pieces entry {piece!r} is "
+                        "not of the form 'shell:K' (K an integer)"
+                    )
+
+    def part(self, name: str) -> PartConfig | None:
+        """Return the settings of the part called ``name``, or None."""
+        for p in self.parts:
+            if p.name == name:
+                return p
+        return None
+
+
+def find_config(model_path: str | Path) -> Path | None:
+    """Return the ``asgen.toml`` that belongs to a model, or None if there is none.
+
+    Parameters
+    ----------
+    model_path : str or Path
+        A folder of meshes (the file is looked for inside it) or a model file (looked for
+        beside it).
+    """
+    path = Path(model_path)
+    folder = path if path.is_dir() else path.parent
+    candidate = folder / CONFIG_NAME
+    return candidate if candidate.is_file() else None
+
+
+def read_config(path: str | Path) -> ModelConfig:
+    """Read and validate an ``asgen.toml``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.toml`` file itself, or a model (folder or file) whose ``asgen.toml`` is read;
+        a model without one gives the empty ``ModelConfig()``.
+
+    Returns
+    -------
+    ModelConfig
+        The validated settings; ``source`` is the file read.
+
+    Raises
+    ------
+    ModelError
+        The file is not valid TOML, has an unknown key, or a value of the wrong type or range.
+        The message names the file and the key.
+
+    Examples
+    --------
+    >>> read_config("no/such/model").units is None
+    True
+    """
+    path = Path(path)
+    if path.suffix.lower() != ".toml":
+        found = find_config(path)
+        if found is None:
+            return ModelConfig()
+        path = found
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read settings file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise ModelError(f"{path}: settings file is not UTF-8 text") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"{path}: not valid TOML: {exc}") from None
+    return _parse(data, str(path))
+
+
+def _parse(data: dict[str, Any], where: str) -> ModelConfig:
+    _check_keys(data, _TOP_KEYS, "", where)
+    units = data.get("units")
+    if units is not None:
+        text = _string(units, "units", where).strip().lower()
+        if text not in UNITS:
+            raise ModelError(f"{where}: units {units!r} is not one of {', '.join(UNITS)}")
+        units = UNITS[text]
+    up = data.get("up")
+    if up is not None:
+        text = _string(up, "up", where).strip().lower()
+        if text == "auto":
+            up = None
+        else:
+            if text in ("x", "y", "z"):
+                text = "+" + text
+            if text not in DIRECTIONS:
+                raise ModelError(
+                    f"{where}: up {up!r} is not one of {', '.join(DIRECTIONS)} or 'auto'"
+                )
+            up = text
+    exclude = tuple(_string_list(data.get("exclude", []), "exclude", where))
+    for pattern in exclude:
+        if not pattern.strip():
+            raise ModelError(f"{where}: exclude has an empty pattern")
+
+    tol = _table(data.get("tolerances", {}), "tolerances", where)
+    _check_keys(tol, ("contact", "penetration"), "tolerances.", where)
+    contact = _number(tol.get("contact"), "tolerances.contact", where, low=0.0)
+    penetration = _number(tol.get("penetration"), "tolerances.penetration", where, low=0.0)
+
+    tes = _table(data.get("tessellation", {}), "tessellation", where)
+    _check_keys(tes, ("linear_deflection", "angular_deflection"), "tessellation.", where)
+    linear = _number(
+        tes.get("linear_deflection"), "tessellation.linear_deflection", where, low=0.0, strict=True
+    )
+    angular = _number(
+        tes.get("angular_deflection"),
+        "tessellation.angular_deflection",
+        where,
+        low=0.0,
+        strict=True,
+        high=1.5,
+    )
+
+    parts = []
+    for name, table in _table(data.get("parts", {}), "parts", where).items():
+        key = f"parts.{name}"
+        table = _table(table, key, where)
+        _check_keys(table, ("kind", "end_pieces"), key + ".", where)
+        kind = table.get("kind")
+        if kind is not None:
+            kind = _string(kind, key + ".kind", where).strip().lower()
+            if kind not in _KINDS:
+                raise ModelError(
+                    f"{where}: {key}.kind {table['kind']!r} is not one of {', '.join(_KINDS)}"
+                )
+        pieces = tuple(
+            s.strip() for s in _string_list(table.get("end_pieces", []), key + ".end_pieces", where)
+        )
+        if pieces and kind not in (None, "string"):
+            raise ModelError(f"{where}: {key}.end_pieces is only for kind = 'string', not {kind!r}")
+        parts.append(PartConfig(name=name, kind=kind, end_pieces=pieces))
+    return ModelConfig(
+        units=units,
+        up=up,
+        contact_tolerance=contact,
+        penetration_tolerance=penetration,
+        linear_deflection=linear,
+        angular_deflection=angular,
+        exclude=exclude,
+        parts=tuple(parts),
+        source=where,
+    )
+
+
+def _check_keys(table: dict[str, Any], allowed: tuple[str, ...], prefix: str, where: str) -> None:
+    for key in table:
+        if key not in allowed:
+            raise ModelError(
+                f"{where}: unknown key {prefix}{key!r}; expected one of {', '.join(allowed)}"
+            )
+
+
+def _table(value: Any, key: str, where: str) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise ModelError(f"{where}: {key} must be a table ([{key}]), not {type(value).__name__}")
+    return value
+
+
+def _string(value: Any, key: str, where: str) -> str:
+    if not isinstance(value, str):
+        raise ModelError(f"{where}: {key} must be a string, not {value!r}")
+    return value
+
+
+def _string_list(value: Any, key: str, where: str) -> list[str]:
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ModelError(f"{where}: {key} must be a list of strings, not {value!r}")
+    return value
+
+
+def _number(
+    value: Any,
+    key: str,
+    where: str,
+    low: float,
+    strict: bool = False,
+    high: float = math.inf,
+) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ModelError(f"{where}: {key} must be a number, not {value!r}")
+    number = float(value)
+    too_low = number <= low if strict else number < low
+    if not math.isfinite(number) or too_low or number > high:
+        bound = f"> {low:g}" if strict else f">= {low:g}"
+        if math.isfinite(high):
+            bound += f" and <= {high:g}"
+        raise ModelError(f"{where}: {key} must be a finite number {bound}, not {value!r}")
+    return number

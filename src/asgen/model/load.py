@@ -1,0 +1,275 @@
+"""``load_assembly``: from a path (folder or file) to an ``Assembly``.
+
+What a path may be:
+
+- a folder with one mesh per part (``.stl .obj .ply .off .glb .gltf``): part name = file stem;
+  other files (``asgen.toml``, licences, ...) and sub-folders are ignored; two files with the
+  same stem (``gear.stl`` and ``gear.obj``) are an error;
+- one multi-part file: GLB/glTF scene, OBJ with objects or groups, 3MF (see ``meshes``);
+- a STEP or IGES assembly through OCP (see ``step``), in mm;
+- a single STL/PLY/OFF file: an assembly of one part (with a warning).
+
+Parts are in natural name order (``part_2`` before ``part_10``) for every format, so the load
+order, and with it every matrix index, does not depend on the file system or the exporter.
+Within one multi-part file, instances with the same name are renamed ``name_2``, ``name_3``, ...
+(with a warning); across files of a folder a repeated name is an error.
+
+Kinds: ``asgen.toml`` ``[parts.NAME] kind`` wins (``kind_source = "file"``), else the name is
+classified by ``classify_kind`` (``"name"``), else the part is rigid (``"default"``).
+Units are not converted: the meshes stay in model units, reported in ``Assembly.units``:
+``asgen.toml`` ``units`` for meshes (default mm), the declared unit of a 3MF, mm for STEP/IGES.
+glTF is metres by its specification, but CAD exporters write what they like, so its numbers are
+taken as mm unless ``asgen.toml`` says otherwise; any model under 1 unit across with no
+``units`` set gets a warning suggesting ``units = "m"``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import fnmatch
+import re
+from collections.abc import Iterable
+from pathlib import Path
+from typing import cast
+
+import numpy as np
+import trimesh
+
+from asgen.errors import ModelError
+from asgen.model.assembly import Assembly, KindSource, Part, PartKind
+from asgen.model.config import ModelConfig, read_config
+from asgen.model.kinds import classify_kind
+from asgen.model.meshes import PART_SUFFIXES, SCENE_SUFFIXES, read_part_file, read_scene_file
+from asgen.model.shells import parse_end_piece, shell_labels
+from asgen.model.step import CAD_SUFFIXES, read_cad, unique_names
+
+SINGLE_SUFFIXES: tuple[str, ...] = (".stl", ".ply", ".off")
+"""Files that hold exactly one part when given as the model."""
+
+TINY_MODEL = 1.0
+"""An assembly whose diagonal is below this many model units, units unset, gets a warning."""
+
+
+def load_assembly(path: str | Path, config: ModelConfig | None = None) -> Assembly:
+    """Load an assembled product from a folder of part meshes or one multi-part file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A folder with one mesh per part, or a GLB/glTF, OBJ, 3MF, STEP/IGES, STL, PLY or OFF
+        file (module docstring).
+    config : ModelConfig or None
+        Settings to use; None reads the ``asgen.toml`` beside the model if there is one.
+
+    Returns
+    -------
+    Assembly
+        Parts in natural name order, in the assembled pose and in model units, with kinds,
+        the user's units/up/tolerances, and the warnings of loading (non-watertight parts,
+        renamed instances, exclude patterns that match nothing, ...).
+
+    Raises
+    ------
+    ModelError
+        The path is missing or of an unknown format, a file cannot be read, a mesh is empty or
+        has NaN coordinates, two parts share a name, ``asgen.toml`` is malformed or names a
+        part that does not exist, or nothing is left. The message names the file or part.
+
+    Examples
+    --------
+    >>> from importlib.resources import files
+    >>> assembly = load_assembly(files("asgen") / "data" / "wrs2020_belt_drive")
+    >>> assembly.n, assembly.parts[5].name, assembly.parts[5].kind, assembly.units
+    (16, '06_belt', 'ring', 'mm')
+    """
+    path = Path(path)
+    if not path.exists():
+        raise ModelError(f"{path}: no such file or folder")
+    if config is None:
+        config = read_config(path)
+    warnings: list[str] = []
+    if path.is_dir():
+        named, units = _load_folder(path, config, warnings)
+    else:
+        named, units = _load_file(path, config, warnings)
+
+    result = tuple(_make_part(name, mesh, source, config) for name, mesh, source in named)
+    for part in result:
+        if not part.mesh.is_watertight:
+            open_edges = _open_edges(part.mesh)
+            detail = f"{open_edges} open edges" if open_edges else "non-manifold edges"
+            warnings.append(
+                f"{part.source}: part {part.name!r} is not watertight ({detail}); loaded as is"
+            )
+    assembly = Assembly(
+        parts=result,
+        units=units,
+        up=config.up,
+        contact_tolerance=config.contact_tolerance,
+        penetration_tolerance=config.penetration_tolerance,
+        source=str(path),
+        warnings=tuple(warnings),
+    )
+    size = assembly.scale()
+    if config.units is None and units == "mm" and size < TINY_MODEL:
+        warning = (
+            f"{path}: the model is only {size:.3g} mm across; if it is in metres, "
+            'set units = "m" in asgen.toml'
+        )
+        assembly = dataclasses.replace(assembly, warnings=(*assembly.warnings, warning))
+    return assembly
+
+
+Loaded = list[tuple[str, trimesh.Trimesh, str]]
+
+
+def _load_folder(folder: Path, config: ModelConfig, warnings: list[str]) -> tuple[Loaded, str]:
+    """Read one part per mesh file; excluded files are not read at all."""
+    files = _folder_files(folder)
+    names = list(files)
+    _check_configured(config, names, str(folder))
+    kept = _apply_exclude(config, names, warnings)
+    named = [(name, read_part_file(files[name]), str(files[name])) for name in kept]
+    return named, config.units or "mm"
+
+
+def _load_file(path: Path, config: ModelConfig, warnings: list[str]) -> tuple[Loaded, str]:
+    """Read the parts of one file, by format; return them in natural name order."""
+    suffix = path.suffix.lower()
+    units = config.units or "mm"
+    if suffix in CAD_SUFFIXES:
+        parts, cad_warnings = read_cad(path, config.linear_deflection, config.angular_deflection)
+        warnings += cad_warnings
+        if config.units not in (None, "mm"):
+            warnings.append(
+                f"{config.source}: units = {config.units!r} ignored: "
+                f"{suffix.lstrip('.').upper()} files carry their own unit and are read in mm"
+            )
+        units = "mm"
+    elif suffix in SCENE_SUFFIXES:
+        parts, declared = read_scene_file(path)
+        new = unique_names([name for name, _ in parts])
+        renamed = [(a, b) for (a, _), b in zip(parts, new, strict=True) if a != b]
+        if renamed:
+            warnings.append(
+                f"{path}: parts with the same name were renamed: "
+                + ", ".join(f"{a!r} -> {b!r}" for a, b in renamed)
+            )
+        parts = [(b, mesh) for (_, mesh), b in zip(parts, new, strict=True)]
+        if declared is not None:
+            if config.units not in (None, declared):
+                warnings.append(
+                    f"{config.source}: units = {config.units!r} ignored: "
+                    f"the 3MF file declares {declared!r}"
+                )
+            units = declared
+    elif suffix in SINGLE_SUFFIXES:
+        parts = [(path.stem, read_part_file(path))]
+        warnings.append(
+            f"{path}: one mesh file is one part; for an assembly give a folder "
+            "with one mesh per part, or a multi-part file"
+        )
+    else:
+        known = sorted(set(PART_SUFFIXES + SCENE_SUFFIXES + CAD_SUFFIXES))
+        raise ModelError(
+            f"{path}: unknown model format {path.suffix or '(no suffix)'!r}; "
+            f"expected a folder or one of {' '.join(known)}"
+        )
+    names = [name for name, _ in parts]
+    _check_configured(config, names, str(path))
+    kept = set(_apply_exclude(config, names, warnings))
+    by_name = dict(parts)
+    return [(name, by_name[name], str(path)) for name in _natural_sorted(kept)], units
+
+
+def _folder_files(folder: Path) -> dict[str, Path]:
+    files: dict[str, Path] = {}
+    others = []
+    for entry in sorted(folder.iterdir()):
+        if entry.name.startswith(".") or not entry.is_file():
+            continue
+        if entry.suffix.lower() not in PART_SUFFIXES:
+            others.append(entry)
+            continue
+        if entry.stem in files:
+            raise ModelError(
+                f"{folder}: two parts are named {entry.stem!r} "
+                f"({files[entry.stem].name} and {entry.name})"
+            )
+        files[entry.stem] = entry
+    if not files:
+        cad = [p.name for p in others if p.suffix.lower() in (*CAD_SUFFIXES, ".3mf")]
+        hint = f"; to load {cad[0]}, give the file itself" if cad else ""
+        raise ModelError(f"{folder}: folder has no mesh files ({' '.join(PART_SUFFIXES)}){hint}")
+    return {name: files[name] for name in _natural_sorted(files)}
+
+
+def _natural_key(name: str) -> tuple[tuple[tuple[int, int, str], ...], str]:
+    chunks = re.split(r"(\d+)", name)
+    key = tuple((0, int(c), "") if c.isdigit() else (1, 0, c) for c in chunks if c)
+    return key, name
+
+
+def _natural_sorted(names: Iterable[str]) -> list[str]:
+    return sorted(names, key=_natural_key)
+
+
+def _check_configured(config: ModelConfig, names: list[str], where: str) -> None:
+    present = set(names)
+    for part in config.parts:
+        if part.name not in present:
+            close = difflib.get_close_matches(part.name, names, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ModelError(
+                f"{config.source or where}: [parts.{part.name}] names no part of {where}{hint}"
+            )
+
+
+def _apply_exclude(config: ModelConfig, names: list[str], warnings: list[str]) -> list[str]:
+    excluded: set[str] = set()
+    for pattern in config.exclude:
+        hits = [name for name in names if fnmatch.fnmatchcase(name, pattern)]
+        if not hits:
+            warnings.append(
+                f"{config.source or 'config'}: exclude pattern {pattern!r} matches no part"
+            )
+        excluded.update(hits)
+    kept = [name for name in names if name not in excluded]
+    if not kept:
+        raise ModelError(f"{config.source or 'config'}: exclude leaves out every part")
+    return kept
+
+
+def _make_part(name: str, mesh: trimesh.Trimesh, source: str, config: ModelConfig) -> Part:
+    settings = config.part(name)
+    if settings is not None and settings.kind is not None:
+        kind, kind_source = settings.kind, "file"
+    else:
+        guessed = classify_kind(name)
+        kind, kind_source = (guessed, "name") if guessed else ("rigid", "default")
+    end_pieces = settings.end_pieces if settings is not None else ()
+    where = f"{config.source or source}: part {name!r}"
+    if end_pieces:
+        if kind != "string":
+            raise ModelError(
+                f"{where}: end_pieces are only for string-like parts, and this part is {kind!r}"
+            )
+        _, count = shell_labels(mesh)
+        for piece in end_pieces:
+            parse_end_piece(piece, count, where)
+    return Part(
+        name=name,
+        mesh=mesh,
+        kind=cast(PartKind, kind),  # validated by ModelConfig and Part
+        kind_source=cast(KindSource, kind_source),
+        source=source,
+        end_pieces=end_pieces,
+    )
+
+
+def _open_edges(mesh: trimesh.Trimesh) -> int:
+    """Count edges used by one triangle only (0 for a watertight mesh)."""
+    edges = np.sort(mesh.edges, axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return int((counts == 1).sum())

@@ -1,0 +1,431 @@
+"""Reading triangle meshes: one part per file, or several named parts from one file.
+
+Single-part files (a folder with one mesh per part): STL, OBJ, PLY, OFF, GLB/glTF. Every shell
+and object in such a file belongs to the one part, in the file's own coordinates (glTF node
+transforms applied).
+
+Multi-part files: a GLB/glTF scene (one part per named node that carries a mesh, with the
+node's world transform; the primitives of one node stay one part, and unnamed mesh nodes join
+their nearest named ancestor, as the bodies of a CAD part do), an OBJ with several
+objects (``o NAME``) or, failing that, groups (``g NAME``), and a 3MF (one part per build item,
+named by its object, with the item and component transforms and the declared unit). 3MF is read
+with the standard library (trimesh's reader needs lxml).
+
+All readers check the raw numbers before any processing: NaN or infinite coordinates and
+out-of-range indices are errors, not silently dropped. Then duplicate vertices are merged and
+zero-area triangles removed; parts are never split or merged.
+"""
+
+from __future__ import annotations
+
+import re
+import zipfile
+from pathlib import Path
+from typing import Any
+from xml.etree import ElementTree
+
+import numpy as np
+import numpy.typing as npt
+import trimesh
+
+from asgen.errors import ModelError
+
+PART_SUFFIXES: tuple[str, ...] = (".stl", ".obj", ".ply", ".off", ".glb", ".gltf")
+"""File suffixes read as one part each in a folder."""
+
+SCENE_SUFFIXES: tuple[str, ...] = (".glb", ".gltf", ".obj", ".3mf")
+"""File suffixes read as several named parts when given as the model itself."""
+
+Named = tuple[str, trimesh.Trimesh]
+
+_3MF_UNITS = {
+    "micron": "um",
+    "millimeter": "mm",
+    "centimeter": "cm",
+    "inch": "inch",
+    "foot": "ft",
+    "meter": "m",
+}
+
+
+def make_mesh(vertices: npt.ArrayLike, faces: npt.ArrayLike, where: str) -> trimesh.Trimesh:
+    """Build a clean part mesh from raw arrays, refusing bad numbers.
+
+    Parameters
+    ----------
+    vertices : (v, 3) float
+        Vertex coordinates as read.
+    faces : (f, 3) int
+        Triangles as vertex indices.
+    where : str
+        File and part for messages, e.g. ``"model/gear.stl"``.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        Vertices merged, zero-area triangles and unused vertices removed; not split.
+
+    Raises
+    ------
+    ModelError
+        No triangles, NaN or infinite coordinates, indices out of range, or nothing left
+        after removing degenerate triangles.
+    """
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    f = np.asarray(faces).reshape(-1, 3)
+    if len(f) == 0 or len(v) == 0:
+        raise ModelError(f"{where}: empty mesh (no triangles)")
+    bad = ~np.isfinite(v).all(axis=1)
+    if bad.any():
+        raise ModelError(f"{where}: {int(bad.sum())} vertices have NaN or infinite coordinates")
+    if not np.issubdtype(f.dtype, np.integer):
+        raise ModelError(f"{where}: triangle indices are not integers")
+    if f.min() < 0 or f.max() >= len(v):
+        raise ModelError(f"{where}: triangle indices out of range (0..{len(v) - 1})")
+    mesh = trimesh.Trimesh(vertices=v, faces=f.astype(np.int64), process=False)
+    mesh.merge_vertices()
+    keep = mesh.nondegenerate_faces()
+    if not keep.all():
+        mesh.update_faces(keep)
+        mesh.remove_unreferenced_vertices()
+    if len(mesh.faces) == 0:
+        raise ModelError(f"{where}: empty mesh (every triangle has zero area)")
+    return mesh
+
+
+def place(
+    vertices: npt.ArrayLike, faces: npt.ArrayLike, matrix: npt.ArrayLike
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
+    """Apply a placement to a raw mesh, keeping triangles wound outward.
+
+    Parameters
+    ----------
+    vertices : (v, 3) float
+        Vertex coordinates.
+    faces : (f, 3) int
+        Triangles.
+    matrix : (4, 4) float
+        Placement acting on column vectors; a mirror (negative determinant) reverses the
+        winding so that normals still point outward.
+
+    Returns
+    -------
+    vertices : (v, 3) float
+    faces : (f, 3) int
+    """
+    m = np.asarray(matrix, dtype=np.float64)
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if np.linalg.det(m[:3, :3]) < 0:
+        f = f[:, ::-1]
+    return v, f
+
+
+def concatenate(named: list[Named], where: str) -> trimesh.Trimesh:
+    """Join several meshes into one part mesh (shells kept as they are)."""
+    if not named:
+        raise ModelError(f"{where}: empty mesh (no triangles)")
+    if len(named) == 1:
+        return named[0][1]
+    offsets = np.cumsum([0] + [len(m.vertices) for _, m in named[:-1]])
+    vertices = np.concatenate([m.vertices for _, m in named])
+    faces = np.concatenate([m.faces + o for (_, m), o in zip(named, offsets, strict=True)])
+    return make_mesh(vertices, faces, where)
+
+
+def read_part_file(path: Path) -> trimesh.Trimesh:
+    """Read one mesh file as one part (all its shells, objects and nodes together).
+
+    Parameters
+    ----------
+    path : Path
+        An STL, OBJ, PLY, OFF, GLB or glTF file.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        The part mesh in the file's coordinates.
+
+    Raises
+    ------
+    ModelError
+        The file cannot be read, or its mesh is empty or has bad numbers.
+    """
+    suffix = path.suffix.lower()
+    if suffix in (".glb", ".gltf"):
+        named, _ = _read_gltf(path)
+        return concatenate(named, str(path))
+    if suffix == ".stl":
+        _check_stl(path)
+    loaded = _trimesh_load(path, force="mesh")
+    return _checked(loaded, str(path))
+
+
+def _check_stl(path: Path) -> None:
+    """Refuse an STL that is neither a whole binary STL nor ASCII text."""
+    try:
+        with path.open("rb") as handle:
+            head = handle.read(1024)
+        size = path.stat().st_size
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if size >= 84:
+        count = int(np.frombuffer(head[80:84], dtype="<u4")[0])
+        if size == 84 + 50 * count:
+            return  # a complete binary STL
+    text = head.lstrip()
+    if text[:5].lower() == b"solid" and _is_text(head):
+        return  # ASCII STL: trimesh parses it, an empty result is caught later
+    if size < 84:
+        raise ModelError(
+            f"{path}: corrupt STL file ({size} bytes: too short for a binary STL and not ASCII STL)"
+        )
+    raise ModelError(
+        f"{path}: corrupt STL file (binary header says {count} triangles = "
+        f"{84 + 50 * count} bytes, the file has {size}: truncated or not an STL)"
+    )
+
+
+def _is_text(data: bytes) -> bool:
+    try:
+        data.decode("ascii")
+    except UnicodeDecodeError:
+        return False
+    return True
+
+
+def read_scene_file(path: Path) -> tuple[list[Named], str | None]:
+    """Read a multi-part file into named part meshes in the assembled pose.
+
+    Parameters
+    ----------
+    path : Path
+        A GLB/glTF, OBJ or 3MF file.
+
+    Returns
+    -------
+    parts : list of (str, trimesh.Trimesh)
+        Part name and mesh, in no particular order (the caller sorts by name).
+    units : str or None
+        The unit the file declares (3MF), or None.
+
+    Raises
+    ------
+    ModelError
+        The file cannot be read, or a part mesh is empty or has bad numbers.
+    """
+    suffix = path.suffix.lower()
+    if suffix in (".glb", ".gltf"):
+        return _read_gltf(path)
+    if suffix == ".3mf":
+        return _read_3mf(path)
+    if suffix == ".obj":
+        return _read_obj(path), None
+    raise ModelError(f"{path}: not a multi-part mesh format ({', '.join(SCENE_SUFFIXES)})")
+
+
+def _trimesh_load(path: Path, **kwargs: Any) -> Any:
+    try:
+        # bad numbers are reported by make_mesh; trimesh's own arithmetic on them stays quiet
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            return trimesh.load(str(path), process=False, **kwargs)
+    except ModelError:
+        raise
+    except Exception as exc:  # trimesh raises anything from struct.error to KeyError
+        raise ModelError(
+            f"{path}: cannot read {path.suffix.lstrip('.').upper()} file ({_reason(exc)})"
+        ) from None
+
+
+def _reason(exc: Exception) -> str:
+    """One line saying why a reader failed (not which optional module it missed)."""
+    text = str(exc).strip()
+    if isinstance(exc, ImportError) or not text:
+        return "unreadable or corrupt data"
+    return text.splitlines()[0]
+
+
+def _checked(loaded: Any, where: str) -> trimesh.Trimesh:
+    if not isinstance(loaded, trimesh.Trimesh):
+        raise ModelError(f"{where}: empty mesh (no triangles)")
+    return make_mesh(loaded.vertices, loaded.faces, where)
+
+
+def _read_gltf(path: Path) -> tuple[list[Named], str | None]:
+    try:
+        scene = trimesh.load_scene(str(path), process=False, merge_primitives=True)
+    except Exception as exc:
+        raise ModelError(f"{path}: cannot read glTF file ({_reason(exc)})") from None
+    parents = scene.graph.transforms.parents
+    base = scene.graph.base_frame
+    groups: dict[str, list[tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]]] = {}
+    for node in scene.graph.nodes_geometry:
+        transform, geometry_name = scene.graph[node]
+        geometry = scene.geometry[geometry_name]
+        if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
+            continue  # lines and points are not parts
+        # trimesh names unnamed nodes by their index: such a node belongs to its nearest named
+        # ancestor, as the unnamed bodies of a named part do; with none it is a part itself
+        owner = str(node)
+        while owner.isdigit() and parents.get(owner) not in (None, base):
+            owner = str(parents[owner])
+        name = owner if not owner.isdigit() else str(geometry_name)
+        groups.setdefault(name, []).append(place(geometry.vertices, geometry.faces, transform))
+    if not groups:
+        raise ModelError(f"{path}: empty mesh (no node carries triangles)")
+    named: list[Named] = []
+    for name, pieces in groups.items():
+        offsets = np.cumsum([0] + [len(v) for v, _ in pieces[:-1]])
+        vertices = np.concatenate([v for v, _ in pieces])
+        faces = np.concatenate([f + o for (_, f), o in zip(pieces, offsets, strict=True)])
+        named.append((name, make_mesh(vertices, faces, f"{path}: node {name!r}")))
+    return named, None
+
+
+_OBJ_NAME = re.compile(rb"^(o|g)[ \t]+(\S.*)$", re.MULTILINE)
+
+
+def _read_obj(path: Path) -> list[Named]:
+    try:
+        head = path.read_bytes()
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    objects = {m.group(2).strip() for m in _OBJ_NAME.finditer(head) if m.group(1) == b"o"}
+    groups = {m.group(2).strip() for m in _OBJ_NAME.finditer(head) if m.group(1) == b"g"}
+    split_objects = len(objects) > 1
+    split_groups = not split_objects and len(groups) > 1
+    try:
+        scene = trimesh.load_scene(
+            str(path),
+            process=False,
+            group_material=False,
+            split_objects=split_objects,
+            split_groups=split_groups,
+        )
+    except Exception as exc:
+        raise ModelError(f"{path}: cannot read OBJ file ({_reason(exc)})") from None
+    named: list[Named] = []
+    for node in scene.graph.nodes_geometry:
+        transform, geometry_name = scene.graph[node]
+        geometry = scene.geometry[geometry_name]
+        if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
+            continue
+        name = str(geometry_name) if len(scene.geometry) > 1 else path.stem
+        vertices, faces = place(geometry.vertices, geometry.faces, transform)
+        named.append((name, make_mesh(vertices, faces, f"{path}: object {name!r}")))
+    if not named:
+        raise ModelError(f"{path}: empty mesh (no triangles)")
+    return named
+
+
+def _read_3mf(path: Path) -> tuple[list[Named], str | None]:
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = {n.lower(): n for n in archive.namelist()}
+            model_name = _3mf_root(archive, names)
+            root = ElementTree.fromstring(archive.read(names[model_name]))
+    except (OSError, zipfile.BadZipFile, KeyError, ElementTree.ParseError) as exc:
+        raise ModelError(f"{path}: cannot read 3MF file ({exc})") from None
+    ns = root.tag[: root.tag.index("}") + 1] if root.tag.startswith("{") else ""
+    unit_text = root.get("unit", "millimeter")
+    if unit_text not in _3MF_UNITS:
+        raise ModelError(f"{path}: unknown 3MF unit {unit_text!r}")
+    objects = {obj.get("id"): obj for obj in root.iter(f"{ns}object")}
+    build = root.find(f"{ns}build")
+    if build is None:
+        raise ModelError(f"{path}: 3MF file has no <build> section")
+    named: list[Named] = []
+    for k, item in enumerate(build.iter(f"{ns}item")):
+        object_id = item.get("objectid")
+        obj = objects.get(object_id)
+        if obj is None:
+            raise ModelError(f"{path}: build item {k} names missing object {object_id!r}")
+        name = obj.get("name") or f"object_{object_id}"
+        where = f"{path}: object {name!r}"
+        vertices, faces = _3mf_object(obj, objects, ns, where, depth=0)
+        vertices, faces = place(vertices, faces, _3mf_matrix(item.get("transform"), where))
+        named.append((name, make_mesh(vertices, faces, where)))
+    if not named:
+        raise ModelError(f"{path}: empty mesh (3MF build has no items)")
+    return named, _3MF_UNITS[unit_text]
+
+
+def _3mf_root(archive: zipfile.ZipFile, names: dict[str, str]) -> str:
+    rels = names.get("_rels/.rels")
+    if rels is not None:
+        for rel in ElementTree.fromstring(archive.read(rels)).iter():
+            if rel.get("Type", "").endswith("/3dmodel") and rel.get("Target"):
+                target = rel.get("Target", "").lstrip("/").lower()
+                if target in names:
+                    return target
+    if "3d/3dmodel.model" in names:
+        return "3d/3dmodel.model"
+    raise KeyError("no 3D model part in the archive")
+
+
+def _3mf_object(
+    obj: ElementTree.Element,
+    objects: dict[str | None, ElementTree.Element],
+    ns: str,
+    where: str,
+    depth: int,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
+    if depth > 32:
+        raise ModelError(f"{where}: 3MF components nest too deep (a cycle?)")
+    mesh = obj.find(f"{ns}mesh")
+    pieces_v: list[npt.NDArray[np.float64]] = []
+    pieces_f: list[npt.NDArray[np.int64]] = []
+    if mesh is not None:
+        try:
+            v = np.array(
+                [
+                    [float(e.get("x", "nan")), float(e.get("y", "nan")), float(e.get("z", "nan"))]
+                    for e in mesh.iter(f"{ns}vertex")
+                ],
+                dtype=np.float64,
+            ).reshape(-1, 3)
+            f = np.array(
+                [
+                    [int(e.get("v1", "-1")), int(e.get("v2", "-1")), int(e.get("v3", "-1"))]
+                    for e in mesh.iter(f"{ns}triangle")
+                ],
+                dtype=np.int64,
+            ).reshape(-1, 3)
+        except ValueError as exc:
+            raise ModelError(f"{where}: bad 3MF number ({exc})") from None
+        pieces_v.append(v)
+        pieces_f.append(f)
+    components = obj.find(f"{ns}components")
+    if components is not None:
+        for comp in components.iter(f"{ns}component"):
+            child = objects.get(comp.get("objectid"))
+            if child is None:
+                raise ModelError(
+                    f"{where}: component names missing object {comp.get('objectid')!r}"
+                )
+            cv, cf = _3mf_object(child, objects, ns, where, depth + 1)
+            cv, cf = place(cv, cf, _3mf_matrix(comp.get("transform"), where))
+            pieces_v.append(cv)
+            pieces_f.append(cf)
+    if not pieces_v:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    offsets = np.cumsum([0] + [len(v) for v in pieces_v[:-1]])
+    faces = np.concatenate([f + o for f, o in zip(pieces_f, offsets, strict=True)])
+    return np.concatenate(pieces_v), faces
+
+
+def _3mf_matrix(transform: str | None, where: str) -> npt.NDArray[np.float64]:
+    """Return a 3MF ``transform`` (12 numbers for row vectors, ``p' = [p 1] @ M``) as 4x4."""
+    matrix = np.eye(4)
+    if not transform:
+        return matrix
+    try:
+        m = np.array([float(x) for x in transform.split()], dtype=np.float64)
+    except ValueError:
+        raise ModelError(f"{where}: bad 3MF transform {transform!r}") from None
+    if m.shape != (12,) or not np.isfinite(m).all():
+        raise ModelError(f"{where}: bad 3MF transform {transform!r}")
+    m = m.reshape(4, 3)
+    matrix[:3, :3] = m[:3].T
+    matrix[:3, 3] = m[3]
+    return matrix

@@ -1,0 +1,94 @@
+"""Explain a given sequence step by step: which placed parts block each step, and why.
+
+Used by ``asgen check`` for a sequence a person wrote or a plan another tool made.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from asgen.planning.fitness import Evaluation, evaluate
+from asgen.relations.values import Relations
+
+
+@dataclass(frozen=True, slots=True)
+class StepReport:
+    """One step of a checked sequence.
+
+    Parameters
+    ----------
+    part : int
+        The part placed at this step.
+    direction : int
+        The direction it moves in while it is assembled.
+    blocked_by : tuple of int
+        Parts placed earlier that it cannot pass on its way in: ``j`` with
+        ``free[opposite(direction), part, j]`` false.
+    connected : bool
+        It touches a part placed earlier (always true at the first step).
+    cstd : int
+        Its constraint state transition difficulty, ``sum_{j<k} C[order[j], part]``.
+    """
+
+    part: int
+    direction: int
+    blocked_by: tuple[int, ...]
+    connected: bool
+    cstd: int
+
+
+@dataclass(frozen=True, slots=True)
+class SequenceReport:
+    """A checked sequence: its steps and its evaluation (a population of one)."""
+
+    steps: tuple[StepReport, ...]
+    evaluation: Evaluation
+
+
+def check_sequence(
+    relations: Relations,
+    order: npt.ArrayLike,
+    dirs: npt.ArrayLike,
+    connected: bool = True,
+) -> SequenceReport:
+    """Check one sequence: per step, the parts that block it, and both fitness values.
+
+    Parameters
+    ----------
+    relations : Relations
+        The model.
+    order, dirs : (n,) int
+        The sequence: part indices in assembly order and each one's direction.
+    connected : bool
+        Whether a step must touch an earlier part to be feasible.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> free = np.ones((6, 2, 2), bool)
+    >>> free[5, 1, 0] = free[4, 0, 1] = False  # part 1 sits on part 0
+    >>> rel = Relations.from_matrices(["base", "lid"], free, C=[[0, 5], [5, 0]])
+    >>> report = check_sequence(rel, [0, 1], [5, 4])  # the lid comes up from below
+    >>> report.steps[1].blocked_by, bool(report.evaluation.feasible[0])
+    ((0,), False)
+    """
+    order = np.asarray(order, np.int64)
+    dirs = np.asarray(dirs, np.int64)
+    evaluation = evaluate(relations, order[None], dirs[None], connected)
+    steps = []
+    for k, (part, direction) in enumerate(zip(order.tolist(), dirs.tolist(), strict=True)):
+        earlier = order[:k]
+        blocked = earlier[~relations.free[direction ^ 1, part, earlier]]
+        steps.append(
+            StepReport(
+                part=part,
+                direction=direction,
+                blocked_by=tuple(int(j) for j in blocked),
+                connected=bool(evaluation.step_connected[0, k]),
+                cstd=int(evaluation.cstd[0, k]),
+            )
+        )
+    return SequenceReport(steps=tuple(steps), evaluation=evaluation)

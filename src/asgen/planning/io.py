@@ -1,0 +1,519 @@
+"""Reading and writing ``plan.json`` (``"asgen.plan/1"``) and user-given text sequences.
+
+``plan.json`` is byte-for-byte the same for the same relations, options and seed, except
+for its ``"timings"`` block (seconds per stage), which is kept apart for that reason:
+compare files with ``"timings"`` removed.
+
+Layout (every direction label is in the assembly frame; every ``vector`` is the unit vector
+of that direction in model coordinates)::
+
+    format          "asgen.plan/1"
+    definitions     what alpha, beta, r, CSTD, H and both fitness values mean
+    model           {parts: [{name, kind}], units}
+    frame           {up, model_to_assembly (3x3)}
+    directions      {"+x": [..3], ..., "-z": [..3]}
+    seed, options   the planner options (PlanOptions fields)
+    plans           [{steps: [{part, direction, vector, cstd}], fitness: {insertion,
+                     constraint}, feasible, alpha, beta, direction_changes, max_cstd, source}]
+    best            index into plans of the highest insertion + constraint
+    history         [{seed, mean_insertion: [g+1], mean_constraint: [g+1], feasible: [g+1]}]
+    exact           null or {points, reference, hypervolume, ga_hypervolume, ratio}
+    neighbourhood   null or the neighbourhood check of the best plan
+    timings         {stage: seconds}
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from asgen.directions import DIRECTIONS, parse_direction
+from asgen.errors import PlanError
+from asgen.planning.values import (
+    PLAN_SOURCES,
+    ExactInfo,
+    Front,
+    Plan,
+    PlanOptions,
+    RunHistory,
+)
+from asgen.relations.values import Frame, Relations
+
+FORMAT = "asgen.plan/1"
+
+DEFINITIONS: dict[str, str] = {
+    "feasible": "every step k passes Smith et al. (2001): free[opposite(direction[k]), part[k], "
+    "part[j]] for every earlier step j (the part could leave the way it came); "
+    "with options.connected also every part after the first touches an earlier one",
+    "alpha": "insertion pairs (i inserted into j) where j is assembled before i (the peg goes "
+    "into a placed hole); asgen's definition, the paper names the term only",
+    "beta": "insertion pairs (i inserted into j) where i is assembled before j (the hole part "
+    "is put over the peg); asgen's definition, the paper names the term only",
+    "direction_changes": "r: the number of steps whose direction differs from the previous step's",
+    "cstd": "constraint state transition difficulty of step k: sum over earlier steps j of "
+    "C[part[j], part[k]] (C = 12 - number of the 12 motions free, where in contact)",
+    "max_cstd": "H: the largest cstd over the steps",
+    "insertion": "Fitness 1 = 2n + alpha - beta - r if feasible, else n/2 (maximised)",
+    "constraint": "Fitness 2 = 12(n - 1) - H if feasible, else 0 (maximised)",
+    "directions": "with options.best_directions (asgen's extension, the default) every "
+    "chromosome's directions are replaced, before it is evaluated, by the directions with the "
+    "fewest changes that keep its order feasible; without it the GA evaluates the direction "
+    "genes as the operators left them (the paper's GA)",
+    "best": "the plan with the highest insertion + constraint; ties to the higher constraint, "
+    "then to the earlier plan",
+    "source": "ga: found by NSGA-II; exact: from the exact front (dynamic programming), added "
+    "where the GA has no plan with the same fitness; witness: the feasibility "
+    "search's sequence, only when the GA found none",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class PlanFile:
+    """What a ``plan.json`` holds.
+
+    Parameters
+    ----------
+    front : Front
+        The plans, best index, options, history and timings (``neighbourhood`` is the
+        stored dict, not a ``Neighbourhood`` value).
+    names : tuple of str
+        Part names, in the index order of the plans.
+    kinds : tuple of str
+        Part kinds.
+    frame : Frame
+        The assembly frame.
+    units : str
+        Model length unit.
+    """
+
+    front: Front
+    names: tuple[str, ...]
+    kinds: tuple[str, ...]
+    frame: Frame
+    units: str
+
+
+def _number(value: float) -> float | int:
+    """JSON-friendly number: integers stay integers, floats keep their repr."""
+    if float(value).is_integer():
+        return int(value)
+    return float(value)
+
+
+def plan_to_dict(front: Front, relations: Relations) -> dict[str, Any]:
+    """Return the ``plan.json`` document of a front as plain JSON data.
+
+    Parameters
+    ----------
+    front : Front
+        The planner's result.
+    relations : Relations
+        The relations it was planned from (names, kinds, frame, units).
+    """
+    if front.n != relations.n:
+        raise PlanError(f"the front has {front.n} parts but the relations {relations.n}")
+    vectors = relations.frame.vectors_in_model()
+    vector_lists = [[_number(x) for x in v] for v in vectors.tolist()]
+    names = relations.names
+
+    def plan_dict(p: Plan) -> dict[str, Any]:
+        return {
+            "steps": [
+                {
+                    "part": names[i],
+                    "direction": DIRECTIONS[d],
+                    "vector": vector_lists[d],
+                    "cstd": int(c),
+                }
+                for i, d, c in zip(p.order.tolist(), p.dirs.tolist(), p.cstd.tolist(), strict=True)
+            ],
+            "fitness": {"insertion": _number(p.insertion), "constraint": _number(p.constraint)},
+            "feasible": p.feasible,
+            "alpha": p.alpha,
+            "beta": p.beta,
+            "direction_changes": p.direction_changes,
+            "max_cstd": p.max_cstd,
+            "source": p.source,
+        }
+
+    exact = None
+    if front.exact is not None:
+        e = front.exact
+        exact = {
+            "points": [[_number(a), _number(b)] for a, b in e.points.tolist()],
+            "reference": [_number(x) for x in e.reference.tolist()],
+            "hypervolume": e.hypervolume,
+            "ga_hypervolume": e.ga_hypervolume,
+            "ratio": e.ratio,
+        }
+    neighbourhood = front.neighbourhood
+    if neighbourhood is not None and not isinstance(neighbourhood, dict):
+        neighbourhood = neighbourhood.to_dict()
+    return {
+        "format": FORMAT,
+        "definitions": DEFINITIONS,
+        "model": {
+            "parts": [{"name": a, "kind": k} for a, k in zip(names, relations.kinds, strict=True)],
+            "units": relations.units,
+        },
+        "frame": {
+            "up": relations.frame.up,
+            "model_to_assembly": relations.frame.model_to_assembly.tolist(),
+        },
+        "directions": {label: vector_lists[d] for d, label in enumerate(DIRECTIONS)},
+        "seed": front.options.seed,
+        "options": front.options.to_dict(),
+        "plans": [plan_dict(p) for p in front.plans],
+        "best": front.best,
+        "history": [
+            {
+                "seed": h.seed,
+                "mean_insertion": [_number(x) for x in h.mean_insertion.tolist()],
+                "mean_constraint": [_number(x) for x in h.mean_constraint.tolist()],
+                "feasible": h.feasible.tolist(),
+            }
+            for h in front.history
+        ],
+        "exact": exact,
+        "neighbourhood": neighbourhood,
+        "timings": {stage: round(seconds, 6) for stage, seconds in front.timings},
+    }
+
+
+def dumps_plan(front: Front, relations: Relations) -> str:
+    """Return the ``plan.json`` text (UTF-8, two-space indent, trailing newline)."""
+    return (
+        json.dumps(plan_to_dict(front, relations), indent=2, ensure_ascii=False, allow_nan=False)
+        + "\n"
+    )
+
+
+def write_plan(path: str | Path, front: Front, relations: Relations) -> Path:
+    """Write ``plan.json`` to ``path`` and return the path."""
+    out = Path(path)
+    out.write_text(dumps_plan(front, relations), encoding="utf-8")
+    return out
+
+
+class _Reader:
+    """Typed access to a JSON document, raising ``PlanError`` that names the field."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, where: str, what: str) -> PlanError:
+        return PlanError(f"{self.source}: {where}: {what}")
+
+    def get(self, data: Any, key: str, where: str, kind: type | tuple[type, ...]) -> Any:
+        if not isinstance(data, dict):
+            raise self.fail(where or "top level", "expected an object")
+        path = f"{where}.{key}" if where else key
+        if key not in data:
+            raise self.fail(path, "missing")
+        value = data[key]
+        if kind is float:
+            kind = (int, float)
+        if isinstance(value, bool) and kind is not bool:
+            raise self.fail(path, f"expected {_kind_name(kind)}, got a boolean")
+        if not isinstance(value, kind):
+            raise self.fail(path, f"expected {_kind_name(kind)}, got {type(value).__name__}")
+        return value
+
+    def numbers(self, data: Any, key: str, where: str, length: int | None = None) -> list[float]:
+        values = self.get(data, key, where, list)
+        path = f"{where}.{key}" if where else key
+        for k, v in enumerate(values):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise self.fail(f"{path}[{k}]", "expected a finite number")
+        if length is not None and len(values) != length:
+            raise self.fail(path, f"expected {length} numbers, got {len(values)}")
+        return values
+
+
+def _kind_name(kind: type | tuple[type, ...]) -> str:
+    names = {
+        dict: "an object",
+        list: "a list",
+        str: "a string",
+        bool: "true or false",
+        int: "an integer",
+        float: "a number",
+    }
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    return " or ".join(names.get(k, k.__name__) for k in kinds)
+
+
+def plan_from_dict(data: Any, source: str = "plan.json") -> PlanFile:
+    """Validate a ``plan.json`` document and return its content.
+
+    Parameters
+    ----------
+    data : object
+        The parsed JSON.
+    source : str
+        Name used in error messages (the file path).
+
+    Raises
+    ------
+    PlanError
+        Naming the first field that is missing or wrong.
+    """
+    r = _Reader(source)
+    fmt = r.get(data, "format", "", str)
+    if fmt != FORMAT:
+        raise r.fail("format", f"expected {FORMAT!r}, got {fmt!r}")
+    model = r.get(data, "model", "", dict)
+    parts = r.get(model, "parts", "model", list)
+    names: list[str] = []
+    kinds: list[str] = []
+    for k, part in enumerate(parts):
+        names.append(r.get(part, "name", f"model.parts[{k}]", str))
+        kinds.append(r.get(part, "kind", f"model.parts[{k}]", str))
+    if len(set(names)) != len(names):
+        raise r.fail("model.parts", "part names are not unique")
+    n = len(names)
+    units = r.get(model, "units", "model", str)
+    frame_data = r.get(data, "frame", "", dict)
+    try:
+        frame = Frame(r.get(frame_data, "up", "frame", str))
+    except Exception as exc:
+        raise r.fail("frame.up", str(exc)) from None
+    index = {name: k for k, name in enumerate(names)}
+
+    plans = []
+    for k, item in enumerate(r.get(data, "plans", "", list)):
+        where = f"plans[{k}]"
+        steps = r.get(item, "steps", where, list)
+        if len(steps) != n:
+            raise r.fail(f"{where}.steps", f"expected {n} steps (one per part), got {len(steps)}")
+        order, dirs, cstd = [], [], []
+        for s, step in enumerate(steps):
+            at = f"{where}.steps[{s}]"
+            name = r.get(step, "part", at, str)
+            if name not in index:
+                raise r.fail(f"{at}.part", f"unknown part {name!r}")
+            label = r.get(step, "direction", at, str)
+            if label not in DIRECTIONS:
+                raise r.fail(f"{at}.direction", f"{label!r} is not one of {', '.join(DIRECTIONS)}")
+            order.append(index[name])
+            dirs.append(DIRECTIONS.index(label))
+            cstd.append(r.get(step, "cstd", at, int))
+        if len(set(order)) != n:
+            raise r.fail(f"{where}.steps", "a part appears more than once")
+        fitness = r.get(item, "fitness", where, dict)
+        plan_source = r.get(item, "source", where, str)
+        if plan_source not in PLAN_SOURCES:
+            raise r.fail(f"{where}.source", f"expected one of {PLAN_SOURCES}, got {plan_source!r}")
+        plans.append(
+            Plan(
+                order=np.array(order),
+                dirs=np.array(dirs),
+                cstd=np.array(cstd),
+                feasible=r.get(item, "feasible", where, bool),
+                alpha=r.get(item, "alpha", where, int),
+                beta=r.get(item, "beta", where, int),
+                direction_changes=r.get(item, "direction_changes", where, int),
+                max_cstd=r.get(item, "max_cstd", where, int),
+                insertion=float(r.get(fitness, "insertion", f"{where}.fitness", float)),
+                constraint=float(r.get(fitness, "constraint", f"{where}.fitness", float)),
+                source=plan_source,
+            )
+        )
+    if not plans:
+        raise r.fail("plans", "no plans")
+    best = r.get(data, "best", "", int)
+    if not 0 <= best < len(plans):
+        raise r.fail("best", f"{best} is not an index into the {len(plans)} plans")
+
+    options_data = r.get(data, "options", "", dict)
+    known = set(PlanOptions.__dataclass_fields__)
+    unknown = sorted(set(options_data) - known)
+    if unknown:
+        raise r.fail("options", f"unknown option(s) {', '.join(unknown)}")
+    try:
+        options = PlanOptions(**options_data)
+    except (PlanError, TypeError) as exc:
+        raise r.fail("options", str(exc)) from None
+    seed = r.get(data, "seed", "", int)
+    if seed != options.seed:
+        raise r.fail("seed", f"{seed} differs from options.seed {options.seed}")
+
+    history = []
+    for k, h in enumerate(r.get(data, "history", "", list)):
+        where = f"history[{k}]"
+        mean_insertion = r.numbers(h, "mean_insertion", where)
+        length = len(mean_insertion)
+        history.append(
+            RunHistory(
+                seed=r.get(h, "seed", where, int),
+                mean_insertion=np.array(mean_insertion, float),
+                mean_constraint=np.array(r.numbers(h, "mean_constraint", where, length), float),
+                feasible=np.array(r.numbers(h, "feasible", where, length), np.int64),
+            )
+        )
+
+    timings_data = r.get(data, "timings", "", dict)
+    timings = tuple(
+        (str(stage), float(r.get(timings_data, stage, "timings", float))) for stage in timings_data
+    )
+    exact = None
+    exact_data = data.get("exact")
+    if exact_data is not None:
+        points = r.get(exact_data, "points", "exact", list)
+        for k, point in enumerate(points):
+            r.numbers({"point": point}, "point", f"exact.points[{k}]", 2)
+        exact = ExactInfo(
+            points=np.array(points, float).reshape(-1, 2),
+            reference=np.array(r.numbers(exact_data, "reference", "exact", 2), float),
+            hypervolume=float(r.get(exact_data, "hypervolume", "exact", float)),
+            ga_hypervolume=float(r.get(exact_data, "ga_hypervolume", "exact", float)),
+            seconds=dict(timings).get("exact", 0.0),
+        )
+    neighbourhood = data.get("neighbourhood")
+    if neighbourhood is not None and not isinstance(neighbourhood, dict):
+        raise r.fail("neighbourhood", "expected an object or null")
+    try:
+        front = Front(
+            plans=tuple(plans),
+            best=best,
+            options=options,
+            n=n,
+            history=tuple(history),
+            timings=timings,
+            exact=exact,
+            neighbourhood=neighbourhood,
+        )
+    except PlanError as exc:
+        raise r.fail("plans", str(exc)) from None
+    return PlanFile(front=front, names=tuple(names), kinds=tuple(kinds), frame=frame, units=units)
+
+
+def read_plan(path: str | Path) -> PlanFile:
+    """Read and validate a ``plan.json`` file.
+
+    Raises
+    ------
+    PlanError
+        If the file cannot be read, is not JSON, or a field is missing or wrong (the message
+        names the file and the field).
+    """
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise PlanError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    except json.JSONDecodeError as exc:
+        raise PlanError(f"{p}: not JSON: {exc.msg} at line {exc.lineno}") from None
+    return plan_from_dict(data, source=str(p))
+
+
+def sequences_for(
+    plan_file: PlanFile, relations: Relations
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """Return the plans of a ``plan.json`` as ``orders, dirs (k, n)`` in the relations' indices.
+
+    Raises
+    ------
+    PlanError
+        If the file's parts are not exactly the relations' parts.
+    """
+    mine, theirs = set(plan_file.names), set(relations.names)
+    if mine != theirs:
+        missing = sorted(theirs - mine)
+        extra = sorted(mine - theirs)
+        raise PlanError(
+            "the plan's parts differ from the model's: "
+            + "; ".join(
+                filter(
+                    None,
+                    [
+                        f"missing {', '.join(missing)}" if missing else "",
+                        f"unknown {', '.join(extra)}" if extra else "",
+                    ],
+                )
+            )
+        )
+    remap = np.array([relations.index(name) for name in plan_file.names], np.int64)
+    orders = np.array([remap[p.order] for p in plan_file.front.plans], np.int64)
+    dirs = np.array([p.dirs for p in plan_file.front.plans], np.int64)
+    return orders, dirs
+
+
+def parse_sequence(
+    text: str, relations: Relations, source: str = "sequence"
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    r"""Parse a user's sequence: one ``part direction`` per line, ``#`` starts a comment.
+
+    Parameters
+    ----------
+    text : str
+        The sequence text, e.g. ``"base -z\nlid -z  # from above"``.
+    relations : Relations
+        The model (part names).
+    source : str
+        Name used in error messages (the file path).
+
+    Returns
+    -------
+    order : (n,) int
+    dirs : (n,) int
+
+    Raises
+    ------
+    PlanError
+        Naming the line of an unknown part, a repeated part or a bad direction, or the parts
+        the sequence leaves out.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rel = Relations.from_matrices(["base", "lid"], np.ones((6, 2, 2), bool))
+    >>> order, dirs = parse_sequence("# lid last\nbase +z\nlid -z  # from above", rel)
+    >>> order.tolist(), dirs.tolist()
+    ([0, 1], [4, 5])
+    """
+    order: list[int] = []
+    dirs: list[int] = []
+    seen: dict[int, int] = {}
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        fields = line.split()
+        if len(fields) != 2:
+            raise PlanError(f"{source}:{number}: expected 'part direction', got {line!r}")
+        name, label = fields
+        if name not in relations.names:
+            raise PlanError(f"{source}:{number}: unknown part {name!r}")
+        part = relations.names.index(name)
+        if part in seen:
+            raise PlanError(f"{source}:{number}: part {name!r} already placed at line {seen[part]}")
+        try:
+            direction = parse_direction(label)
+        except ValueError as exc:
+            raise PlanError(f"{source}:{number}: {exc}") from None
+        seen[part] = number
+        order.append(part)
+        dirs.append(direction)
+    missing = [name for k, name in enumerate(relations.names) if k not in seen]
+    if missing:
+        raise PlanError(f"{source}: the sequence leaves out {', '.join(missing)}")
+    return np.array(order, np.int64), np.array(dirs, np.int64)
+
+
+def read_sequence(
+    path: str | Path, relations: Relations
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """Read a text sequence file (see ``parse_sequence``)."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise PlanError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    return parse_sequence(text, relations, source=str(p))

@@ -1,0 +1,330 @@
+"""Why no feasible sequence exists: parts that lock each other, or parts that touch nothing.
+
+Feasibility is monotone: a part that can leave a set of parts along some direction can leave
+every subset of it. So greedy disassembly (repeatedly take out any part that is free in some
+direction against all the remaining ones) decides whether a sequence exists under the paper's
+rule: read backwards, its removals are a feasible sequence. When it gets stuck, the parts left
+are the largest *locked* set (every member, in every direction, hits another member); every
+locked set lies inside it, and the smallest one is searched there (see ``find_locked_parts``).
+
+Under the connected rule each part must also touch one placed before it, i.e. every
+sub-assembly on the way is connected in the contact graph. A contact graph in several groups
+makes that impossible; otherwise ``find_sequence`` searches disassemblies that keep the rest
+connected, backtracking when a choice leads nowhere.
+
+Examples
+--------
+Two parts caged in each other:
+
+>>> import numpy as np
+>>> from asgen.relations.values import Relations
+>>> free = np.ones((6, 3, 3), bool)
+>>> free[:, 1, 2] = free[:, 2, 1] = False
+>>> find_locked_parts(Relations.from_matrices(["a", "b", "c"], free))
+(1, 2)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from scipy.sparse.csgraph import connected_components
+
+from asgen.errors import InfeasibleError, PlanError
+from asgen.relations.values import Relations
+
+_REMOVAL_ORDER = (4, 0, 1, 2, 3, 5)  # take parts out upwards first: assembled coming down (-z)
+_SEARCH_NODES = 200_000
+
+
+def _masks(matrix: npt.NDArray[np.bool_]) -> list[int]:
+    """Bitmask (Python int, any n) of the true columns of each row of an ``(r, n)`` matrix."""
+    return [sum(1 << int(j) for j in np.flatnonzero(row)) for row in matrix]
+
+
+def _blockers(relations: Relations) -> list[list[int]]:
+    """``blockers[k][d]``: bitmask of the parts that part k, moved along d, would hit."""
+    per_direction = [_masks(~relations.free[d]) for d in range(6)]
+    return [[per_direction[d][k] for d in range(6)] for k in range(relations.n)]
+
+
+def _bits(mask: int) -> list[int]:
+    return [k for k in range(mask.bit_length()) if (mask >> k) & 1]
+
+
+def _exit_direction(blockers: list[list[int]], k: int, rest: int) -> int:
+    """Return a direction in which part k leaves ``rest`` (a mask without k), or -1."""
+    for d in _REMOVAL_ORDER:
+        if not blockers[k][d] & rest:
+            return d
+    return -1
+
+
+def _stuck(blockers: list[list[int]], parts: int) -> int:
+    """Return the largest locked subset of ``parts`` (a mask): disassemble until stuck."""
+    remaining = parts
+    changed = True
+    while changed and remaining:
+        changed = False
+        for k in _bits(remaining):
+            if _exit_direction(blockers, k, remaining & ~(1 << k)) >= 0:
+                remaining &= ~(1 << k)
+                changed = True
+    return remaining
+
+
+def find_locked_parts(relations: Relations) -> tuple[int, ...] | None:
+    """Return a smallest set of parts none of which can leave the others, or None.
+
+    A set L is locked when for every member k and every direction d some other member j
+    blocks it (``not free[d, k, j]``). None means greedy disassembly takes every part out,
+    so a feasible sequence exists under the paper's rule (the connected rule may still fail:
+    see ``find_contact_groups`` and ``find_sequence``).
+
+    The search: greedy disassembly leaves the largest locked set R (all locked sets lie in
+    it). Peeling R part by part (drop a part, keep the largest locked set of the rest if
+    there is one) gives an inclusion-minimal locked set, the first bound. Then a
+    branch-and-bound search finds a smallest one: from each seed part of R (in index order,
+    earlier seeds excluded), repeatedly take the member and direction with the fewest
+    blockers not yet in the set and branch over adding each of them, pruning at the best
+    size found. Branching follows only actual blockers, so it is fast for physical locks
+    (a few parts, each blocked by few others). After 200 000 search nodes the best set so
+    far is returned (inclusion-minimal, not necessarily smallest).
+
+    Parameters
+    ----------
+    relations : Relations
+        The model.
+
+    Returns
+    -------
+    tuple of int or None
+        Sorted part indices, or None when the parts can be taken apart one by one.
+
+    Examples
+    --------
+    A part (1) caged between two others, blocked along x by one (2) and along y and z by the
+    other (3), while those two can leave:
+
+    >>> import numpy as np
+    >>> from asgen.relations.values import Relations
+    >>> free = np.ones((6, 4, 4), bool)
+    >>> def block(k, d, j):  # part k moved along direction d hits part j
+    ...     free[d, k, j] = free[d ^ 1, j, k] = False
+    >>> for d, j in ((0, 2), (1, 2), (2, 3), (3, 3), (4, 3), (5, 3)):
+    ...     block(1, d, j)
+    >>> find_locked_parts(Relations.from_matrices(list("abcd"), free)) is None
+    True
+
+    Now 2 also hits 1 along +y and hits 3 in every other direction: the three interlock,
+    though no two of them do:
+
+    >>> block(2, 2, 1)
+    >>> for d in (0, 1, 3, 4, 5):
+    ...     block(2, d, 3)
+    >>> find_locked_parts(Relations.from_matrices(list("abcd"), free))
+    (1, 2, 3)
+
+    References
+    ----------
+    Kiyokawa et al., feasibility after Smith et al. (2001); the monotonicity of
+    disassembly is the classical non-directional blocking-graph argument.
+    """
+    blockers = _blockers(relations)
+    stuck = _stuck(blockers, (1 << relations.n) - 1)
+    if not stuck:
+        return None
+    best = stuck
+    for k in _bits(stuck):
+        if best >> k & 1:
+            smaller = _stuck(blockers, best & ~(1 << k))
+            if smaller:
+                best = smaller
+    best = _smallest_locked(blockers, stuck, best)
+    return tuple(_bits(best))
+
+
+def _smallest_locked(blockers: list[list[int]], pool: int, best: int) -> int:
+    """Branch and bound for a smallest locked subset of ``pool``, starting from bound ``best``."""
+    nodes = 0
+    best_size = best.bit_count()
+
+    def grow(members: int, allowed: int) -> None:
+        nonlocal best, best_size, nodes
+        nodes += 1
+        if nodes > _SEARCH_NODES or members.bit_count() >= best_size:
+            return
+        choice: int | None = None
+        for k in _bits(members):
+            for d in range(6):
+                if blockers[k][d] & members:
+                    continue
+                options = blockers[k][d] & allowed
+                if not options:
+                    return
+                if choice is None or options.bit_count() < choice.bit_count():
+                    choice = options
+        if choice is None:  # every constraint met: locked
+            best, best_size = members, members.bit_count()
+            return
+        if members.bit_count() + 1 >= best_size:
+            return
+        for j in _bits(choice):
+            grow(members | 1 << j, allowed)
+
+    allowed = pool
+    for seed in _bits(pool):
+        grow(1 << seed, allowed)
+        allowed &= ~(1 << seed)
+    return best
+
+
+def find_contact_groups(relations: Relations) -> tuple[tuple[int, ...], ...]:
+    """Return the groups of parts connected through contacts, each sorted, by first part.
+
+    More than one group makes every sequence fail the connected rule.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from asgen.relations.values import Relations
+    >>> C = np.zeros((4, 4), int); C[0, 2] = C[2, 0] = 5
+    >>> find_contact_groups(Relations.from_matrices(list("abcd"), np.ones((6, 4, 4), bool), C))
+    ((0, 2), (1,), (3,))
+    """
+    _, labels = connected_components(relations.contact, directed=False)
+    groups: dict[int, list[int]] = {}
+    for part, label in enumerate(labels.tolist()):
+        groups.setdefault(label, []).append(part)
+    return tuple(tuple(group) for group in groups.values())
+
+
+def find_sequence(
+    relations: Relations, connected: bool = True
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]] | None:
+    """Return one feasible sequence ``(order (n,) int, dirs (n,) int)``, or None if none exists.
+
+    Disassembly read backwards: repeatedly take out a part free in some direction against
+    the others left (any part that can go up first, so parts come down when assembled). Under the
+    connected rule the parts left must stay connected in the contact graph; a choice that
+    leads to a dead end is undone (depth-first search, remembering dead sets).
+
+    Raises
+    ------
+    PlanError
+        If the connected search visits more than 200 000 sub-assemblies without an answer.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from asgen.relations.values import Relations
+    >>> free = np.ones((6, 2, 2), bool)
+    >>> free[5, 1, 0] = free[4, 0, 1] = False  # part 1 sits on part 0
+    >>> order, dirs = find_sequence(Relations.from_matrices(["a", "b"], free, [[0, 5], [5, 0]]))
+    >>> order.tolist(), dirs.tolist()
+    ([0, 1], [5, 5])
+    """
+    n = relations.n
+    blockers = _blockers(relations)
+    touching = _masks(relations.contact)
+    removed: list[tuple[int, int]] = []
+    dead: set[int] = set()
+
+    def stays_connected(mask: int) -> bool:
+        start = mask & -mask
+        reached, frontier = start, start
+        while frontier:
+            grown = 0
+            for j in _bits(frontier):
+                grown |= touching[j]
+            frontier = grown & mask & ~reached
+            reached |= frontier
+        return reached == mask
+
+    def take_apart(mask: int) -> bool:
+        if mask.bit_count() <= 1:
+            if mask:
+                removed.append((_bits(mask)[0], _exit_direction(blockers, _bits(mask)[0], 0)))
+            return True
+        if mask in dead:
+            return False
+        if len(dead) > _SEARCH_NODES:
+            raise PlanError(
+                f"connected sequence search gave up after {_SEARCH_NODES} "
+                "sub-assemblies; try connected=False"
+            )
+        members = _bits(mask)
+        tried: set[int] = set()
+        for d, k in ((d, k) for d in _REMOVAL_ORDER for k in members):
+            rest = mask & ~(1 << k)
+            if k in tried or blockers[k][d] & rest:
+                continue
+            tried.add(k)
+            if connected and not stays_connected(rest):
+                continue
+            removed.append((k, d))
+            if take_apart(rest):
+                return True
+            removed.pop()
+            if not connected:  # monotone: any removable part is as good as another
+                break
+        dead.add(mask)
+        return False
+
+    everything = (1 << n) - 1
+    if connected and n > 1 and not stays_connected(everything):
+        return None
+    if not take_apart(everything):
+        return None
+    order = np.array([k for k, _ in reversed(removed)], np.int64)
+    dirs = np.array([d ^ 1 for _, d in reversed(removed)], np.int64)
+    return order, dirs
+
+
+def ensure_feasible(relations: Relations, connected: bool = True) -> None:
+    """Raise ``InfeasibleError`` naming the parts at fault when no feasible sequence exists.
+
+    Three cases, in this order: parts that lock each other (``find_locked_parts``; the
+    error's ``parts`` are their names); under the connected rule, a contact graph in several
+    groups (``parts``: every group but the largest); or, rarely, no disassembly that keeps
+    the rest connected (``parts`` empty).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from asgen.relations.values import Relations
+    >>> free = np.ones((6, 2, 2), bool)
+    >>> free[:, 0, 1] = free[:, 1, 0] = False
+    >>> rel = Relations.from_matrices(["ring_a", "ring_b"], free, [[0, 6], [6, 0]])
+    >>> ensure_feasible(rel)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    asgen.errors.InfeasibleError: no feasible assembly sequence: parts ring_a, ring_b lock ...
+    """
+    names = relations.names
+    locked = find_locked_parts(relations)
+    if locked is not None:
+        parts = tuple(names[k] for k in locked)
+        raise InfeasibleError(
+            f"no feasible assembly sequence: parts {', '.join(parts)} lock each other (none "
+            "of them can move out in any of the six directions without hitting another of them)",
+            parts=parts,
+        )
+    if not connected:
+        return
+    groups = find_contact_groups(relations)
+    if len(groups) > 1:
+        largest = max(range(len(groups)), key=lambda g: len(groups[g]))
+        text = "; ".join("{" + ", ".join(names[k] for k in group) + "}" for group in groups)
+        loose = tuple(names[k] for g, group in enumerate(groups) if g != largest for k in group)
+        raise InfeasibleError(
+            f"no connected assembly sequence: the parts form {len(groups)} groups that touch "
+            f"nothing of each other: {text}. Check the contact tolerance, or plan with the "
+            "paper's rule (connected off)",
+            parts=loose,
+        )
+    if find_sequence(relations, connected=True) is None:
+        raise InfeasibleError(
+            "no connected assembly sequence: every order that keeps the placed parts touching "
+            "gets blocked (a sequence exists with the connected rule off)"
+        )

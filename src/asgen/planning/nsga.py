@@ -1,0 +1,259 @@
+"""NSGA-II over assembly chromosomes: a thin adapter over pymoo's sorting and crowding.
+
+This is the only module that imports pymoo. pymoo supplies the non-dominated sorting, the
+crowding distance and the hypervolume; the loop (interference-guided start, binary
+tournament, one operator per offspring, duplicate removal, rank-and-crowding survival) is
+written here over plain arrays, because driving pymoo's whole ``Algorithm`` with its
+``Population`` objects and its pairwise duplicate elimination costs more than the search
+itself at these sizes (measured in ``benchmarks/bench_planning.py``).
+
+References
+----------
+Deb et al. (2002), NSGA-II; Kiyokawa et al., "Optimization using MOGA".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from pymoo.indicators.hv import HV
+from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
+from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+from asgen.planning.fitness import (
+    Evaluation,
+    evaluate,
+    evaluate_terms,
+    fewest_changes,
+    order_terms,
+)
+from asgen.planning.operators import vary
+from asgen.planning.population import initial_population
+from asgen.planning.values import PlanOptions, RunHistory
+from asgen.relations.values import Relations
+
+_SORTING = NonDominatedSorting()
+
+
+def nondominated(points: npt.ArrayLike) -> npt.NDArray[np.int64]:
+    """Return the indices of the rows no other row dominates (both columns maximised).
+
+    Rows with equal values are all kept.
+
+    Examples
+    --------
+    >>> nondominated([[1, 5], [2, 2], [1, 4], [3, 1]]).tolist()
+    [0, 1, 3]
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(pts) == 0:
+        return np.zeros(0, np.int64)
+    return np.sort(np.asarray(_SORTING.do(-pts, only_non_dominated_front=True), np.int64))
+
+
+def hypervolume(points: npt.ArrayLike, reference: npt.ArrayLike) -> float:
+    """Return the area dominated by ``points`` and dominating ``reference`` (maximised).
+
+    Parameters
+    ----------
+    points : (k, 2) float
+        (Fitness 1, Fitness 2) rows.
+    reference : (2,) float
+        The reference point (``fitness.reference_point``); rows not strictly better in both
+        coordinates add nothing.
+
+    Examples
+    --------
+    >>> hypervolume([[3, 1], [1, 2]], [0, 0])
+    4.0
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    ref = np.asarray(reference, dtype=float)
+    pts = pts[(pts > ref).all(axis=1)]
+    if len(pts) == 0:
+        return 0.0
+    return float(HV(ref_point=-ref)(-pts))
+
+
+def rank_and_crowding(
+    points: npt.ArrayLike, n_stop: int | None = None
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """Return the non-domination rank (0 best) and the crowding distance within its front.
+
+    Parameters
+    ----------
+    points : (p, 2) float
+        Objectives, maximised.
+    n_stop : int or None
+        Stop sorting once this many rows are ranked; the rest get rank ``p`` and crowding 0.
+
+    Returns
+    -------
+    rank : (p,) int
+    crowding : (p,) float
+        ``inf`` at the ends of each front (and for fronts of one or two points).
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    rank = np.full(len(pts), len(pts), np.int64)
+    crowding = np.zeros(len(pts))
+    for k, front in enumerate(_SORTING.do(-pts, n_stop_if_ranked=n_stop)):
+        rank[front] = k
+        crowding[front] = (
+            np.full(len(front), np.inf) if len(front) <= 2 else calc_crowding_distance(-pts[front])
+        )
+    return rank, crowding
+
+
+def survive(
+    points: npt.ArrayLike, unique: npt.NDArray[np.bool_], n_survive: int, rng: np.random.Generator
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """Rank-and-crowding survival: the ``n_survive`` rows that go on.
+
+    Unique rows go first by rank, then by crowding distance (descending, ties broken at
+    random); duplicates fill up only when there are fewer than ``n_survive`` unique rows,
+    ranked among themselves after all unique fronts.
+
+    Parameters
+    ----------
+    points : (p, 2) float
+        Objectives, maximised.
+    unique : (p,) bool
+        False for rows that repeat an earlier chromosome.
+    n_survive : int
+        How many survive.
+    rng : numpy.random.Generator
+        Breaks crowding ties.
+
+    Returns
+    -------
+    keep : (n_survive,) int
+        Indices of the survivors, best first.
+    rank, crowding : (n_survive,) int, float
+        Their rank and crowding distance, for the next tournament (as pymoo's NSGA-II).
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    rank = np.empty(len(pts), np.int64)
+    crowding = np.empty(len(pts))
+    rank[unique], crowding[unique] = rank_and_crowding(pts[unique], n_survive)
+    if (~unique).any():
+        offset = rank[unique].max(initial=-1) + 1
+        rank[~unique], crowding[~unique] = rank_and_crowding(pts[~unique], n_survive)
+        rank[~unique] += offset
+    tie = rng.random(len(pts))
+    keep = np.lexsort((tie, -crowding, rank))[:n_survive].astype(np.int64)
+    return keep, rank[keep], crowding[keep]
+
+
+def tournament(
+    rank: npt.NDArray[np.int64], crowding: npt.NDArray[np.float64], k: int, rng: np.random.Generator
+) -> npt.NDArray[np.int64]:
+    """Binary tournaments: ``k`` winners, lower rank first, then larger crowding distance."""
+    a, b = rng.integers(0, len(rank), (2, k))
+    a_wins = (rank[a] < rank[b]) | ((rank[a] == rank[b]) & (crowding[a] >= crowding[b]))
+    return np.where(a_wins, a, b).astype(np.int64)
+
+
+@dataclass(frozen=True, slots=True)
+class RunResult:
+    """The final population of one NSGA-II run.
+
+    Parameters
+    ----------
+    orders, dirs : (p, n) int
+        The final chromosomes.
+    evaluation : Evaluation
+        Their evaluation.
+    history : RunHistory
+        Population statistics per generation.
+    """
+
+    orders: npt.NDArray[np.int64]
+    dirs: npt.NDArray[np.int64]
+    evaluation: Evaluation
+    history: RunHistory
+
+
+def _unique_rows(genes: npt.NDArray[np.int64]) -> npt.NDArray[np.bool_]:
+    """``(p,) bool``: True at the first occurrence of each row."""
+    rows = np.ascontiguousarray(genes, dtype=np.int16)
+    as_bytes = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
+    _, first = np.unique(as_bytes, return_index=True)
+    unique = np.zeros(len(genes), bool)
+    unique[first] = True
+    return unique
+
+
+def run_nsga(
+    relations: Relations,
+    options: PlanOptions,
+    seed: int,
+    progress: Callable[[int], None] | None = None,
+) -> RunResult:
+    """Run NSGA-II once from ``np.random.default_rng(seed)``.
+
+    Parameters
+    ----------
+    relations : Relations
+        The model.
+    options : PlanOptions
+        Population, generations, operator rates and the connected rule are read.
+    seed : int
+        Seed of this run's generator.
+    progress : callable or None
+        Called with the number of generations done after each one.
+
+    Returns
+    -------
+    RunResult
+        The final population, its evaluation and the per-generation history.
+
+    References
+    ----------
+    Deb et al. (2002); Kiyokawa et al., "Optimization using MOGA".
+    """
+    rng = np.random.default_rng(seed)
+    n = relations.n
+    p = options.population_for(n)
+    connected = options.connected
+    orders, dirs = initial_population(relations, p, rng, connected)
+    if options.best_directions:
+        dirs = fewest_changes(relations, orders, dirs)
+    ev = evaluate(relations, orders, dirs, connected)
+    points = ev.points
+    rank, crowding = rank_and_crowding(points)
+    g = options.generations
+    mean = np.empty((g + 1, 2))
+    feasible = np.empty(g + 1, np.int64)
+    is_feasible = ev.feasible
+    mean[0], feasible[0] = points.mean(axis=0), is_feasible.sum()
+    for gen in range(1, g + 1):
+        first = tournament(rank, crowding, p, rng)
+        second = tournament(rank, crowding, p, rng)
+        child, child_dirs, _ = vary(orders, dirs, first, second, options.rates, rng)
+        terms = order_terms(relations, child)
+        if options.best_directions:
+            child_dirs = fewest_changes(relations, child, child_dirs, terms.allowed)
+        child_ev = evaluate_terms(relations, terms, child, child_dirs, connected)
+        all_orders = np.concatenate([orders, child])
+        all_dirs = np.concatenate([dirs, child_dirs])
+        all_points = np.concatenate([points, child_ev.points])
+        unique = _unique_rows(all_orders * 6 + all_dirs)
+        keep, rank, crowding = survive(all_points, unique, p, rng)
+        orders, dirs, points = all_orders[keep], all_dirs[keep], all_points[keep]
+        mean[gen] = points.mean(axis=0)
+        is_feasible = np.concatenate([is_feasible, child_ev.feasible])[keep]
+        feasible[gen] = is_feasible.sum()
+        if progress is not None:
+            progress(gen)
+    history = RunHistory(
+        seed=seed, mean_insertion=mean[:, 0], mean_constraint=mean[:, 1], feasible=feasible
+    )
+    return RunResult(
+        orders=orders,
+        dirs=dirs,
+        evaluation=evaluate(relations, orders, dirs, connected),
+        history=history,
+    )

@@ -1,0 +1,218 @@
+"""The planner: NSGA-II runs, the front over all runs, the exact yardstick, the best plan."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+import numpy.typing as npt
+
+from asgen.errors import PlanError
+from asgen.planning.fitness import Evaluation, evaluate, reference_point
+from asgen.planning.nsga import hypervolume, nondominated, run_nsga
+from asgen.planning.values import ExactInfo, Front, Plan, PlanOptions, RunHistory, best_index
+from asgen.relations.values import Relations
+
+Progress = Callable[[str, int, int], None]
+
+
+def plans_from_evaluation(
+    orders: npt.ArrayLike, dirs: npt.ArrayLike, ev: Evaluation, source: str = "ga"
+) -> list[Plan]:
+    """Turn ``p`` evaluated chromosomes into ``p`` ``Plan`` values.
+
+    Parameters
+    ----------
+    orders, dirs : (p, n) int
+        The chromosomes.
+    ev : Evaluation
+        Their evaluation (``fitness.evaluate``).
+    source : str
+        Which search found them.
+    """
+    o = np.atleast_2d(np.asarray(orders, np.int64))
+    d = np.atleast_2d(np.asarray(dirs, np.int64))
+    return [
+        Plan(
+            order=o[k],
+            dirs=d[k],
+            feasible=bool(ev.feasible[k]),
+            alpha=int(ev.alpha[k]),
+            beta=int(ev.beta[k]),
+            direction_changes=int(ev.direction_changes[k]),
+            max_cstd=int(ev.max_cstd[k]),
+            cstd=ev.cstd[k],
+            insertion=float(ev.insertion[k]),
+            constraint=float(ev.constraint[k]),
+            source=source,
+        )
+        for k in range(len(o))
+    ]
+
+
+def pareto_plans(plans: list[Plan]) -> tuple[Plan, ...]:
+    """Return the feasible, non-dominated, distinct plans in the front's canonical order.
+
+    The order is Fitness 1 descending, then Fitness 2 descending, then the chromosome
+    (``Plan.key``), so the same plans always give the same tuple. Of equal chromosomes the
+    first in ``plans`` is kept.
+    """
+    seen: dict[tuple[int, ...], Plan] = {}
+    for candidate in plans:
+        if candidate.feasible:
+            seen.setdefault(candidate.key(), candidate)
+    distinct = list(seen.values())
+    if not distinct:
+        return ()
+    points = np.array([c.fitness for c in distinct], dtype=float)
+    front = [distinct[k] for k in nondominated(points)]
+    return tuple(sorted(front, key=lambda c: (-c.insertion, -c.constraint, c.key())))
+
+
+def plan(
+    relations: Relations,
+    options: PlanOptions | None = None,
+    progress: Progress | None = None,
+) -> Front:
+    """Find Pareto-optimal assembly sequences of a model.
+
+    First checks that a feasible sequence exists at all (else raises, naming the parts
+    that lock each other), then runs NSGA-II ``options.runs`` times (seeds ``seed, seed + 1,
+    ...``) and keeps the non-dominated feasible plans of all final populations. For models of
+    at most ``options.exact_max_parts`` parts the exact front is computed too: its plans are
+    merged in (where the GA has no plan with the same fitness values) and the GA's share of
+    its hypervolume is reported. Last, the neighbourhood of the best plan is checked.
+
+    Parameters
+    ----------
+    relations : Relations
+        The model's part-pair matrices.
+    options : PlanOptions or None
+        Search settings; None means the paper's defaults.
+    progress : callable or None
+        Called as ``progress(stage, done, total)`` with stage ``"feasibility"``, ``"ga"``
+        (done and total in generations over all runs), ``"exact"`` or ``"neighbourhood"``.
+
+    Returns
+    -------
+    Front
+        At least one plan, every plan feasible.
+
+    Raises
+    ------
+    InfeasibleError
+        If no feasible sequence exists; ``.parts`` names the parts that lock each other.
+    PlanError
+        If the model has no parts.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> free = np.ones((6, 3, 3), bool)
+    >>> free[5, 1, 0] = free[4, 0, 1] = False  # 1 sits on 0
+    >>> free[5, 2, 1] = free[4, 1, 2] = False  # 2 sits on 1
+    >>> rel = Relations.from_matrices(["base", "middle", "top"], free,
+    ...                               C=[[0, 4, 0], [4, 0, 4], [0, 4, 0]])
+    >>> front = plan(rel, PlanOptions(runs=2, generations=10))
+    >>> front.best_plan.order.tolist(), front.best_plan.fitness
+    ([0, 1, 2], (6.0, 20.0))
+
+    References
+    ----------
+    Kiyokawa et al., "Optimization using MOGA" and Case Study 2.
+    """
+    # The other helper's modules: imported here so this module loads without them.
+    from asgen.planning.exact import EXACT_MAX_PARTS, exact_front
+    from asgen.planning.locks import ensure_feasible, find_sequence
+    from asgen.planning.neighbourhood import check_neighbourhood
+
+    options = PlanOptions() if options is None else options
+    n = relations.n
+    if n == 0:
+        raise PlanError("the model has no parts to plan")
+    connected = options.connected
+    timings: list[tuple[str, float]] = []
+    start = time.perf_counter()
+
+    def report(stage: str, done: int, total: int) -> None:
+        if progress is not None:
+            progress(stage, done, total)
+
+    report("feasibility", 0, 1)
+    ensure_feasible(relations, connected)
+    report("feasibility", 1, 1)
+    timings.append(("feasibility", time.perf_counter() - start))
+
+    t = time.perf_counter()
+    total = options.runs * options.generations
+    candidates: list[Plan] = []
+    history: list[RunHistory] = []
+    for run in range(options.runs):
+        done = run * options.generations
+
+        def tick(gen: int, done: int = done) -> None:
+            report("ga", done + gen, total)
+
+        result = run_nsga(relations, options, options.seed + run, progress=tick)
+        history.append(result.history)
+        candidates.extend(plans_from_evaluation(result.orders, result.dirs, result.evaluation))
+        report("ga", done + options.generations, total)
+    ga_plans = pareto_plans(candidates)
+    if not ga_plans:
+        witness = find_sequence(relations, connected)
+        if witness is None:  # ensure_feasible passed, so a sequence exists
+            raise PlanError("the feasibility search found no witness sequence")
+        ev = evaluate(relations, witness[0], witness[1], connected)
+        ga_plans = pareto_plans(plans_from_evaluation(witness[0], witness[1], ev, "witness"))
+    timings.append(("ga", time.perf_counter() - t))
+
+    plans = ga_plans
+    exact = None
+    bound = EXACT_MAX_PARTS if options.exact_max_parts is None else options.exact_max_parts
+    if n <= bound:
+        t = time.perf_counter()
+        report("exact", 0, 1)
+        ef = exact_front(relations, connected)
+        reference = reference_point(relations)
+        ga_points = np.array([c.fitness for c in ga_plans if c.source == "ga"]).reshape(-1, 2)
+        known = {c.fitness for c in ga_plans}
+        ev = evaluate(relations, ef.orders, ef.dirs, connected)
+        extra = [
+            c
+            for c in plans_from_evaluation(ef.orders, ef.dirs, ev, "exact")
+            if c.fitness not in known
+        ]
+        plans = pareto_plans(list(ga_plans) + extra)
+        seconds = time.perf_counter() - t
+        exact = ExactInfo(
+            points=np.asarray(ef.points, float).reshape(-1, 2),
+            reference=reference,
+            hypervolume=hypervolume(ef.points, reference),
+            ga_hypervolume=hypervolume(ga_points, reference),
+            seconds=seconds,
+        )
+        report("exact", 1, 1)
+        timings.append(("exact", seconds))
+
+    best = best_index([c.fitness for c in plans])
+    neighbourhood = None
+    if options.neighbourhood:
+        t = time.perf_counter()
+        report("neighbourhood", 0, 1)
+        neighbourhood = check_neighbourhood(
+            relations, plans[best].order, plans[best].dirs, connected
+        )
+        report("neighbourhood", 1, 1)
+        timings.append(("neighbourhood", time.perf_counter() - t))
+    timings.append(("total", time.perf_counter() - start))
+    return Front(
+        plans=plans,
+        best=best,
+        options=options,
+        n=n,
+        history=tuple(history),
+        timings=tuple(timings),
+        exact=exact,
+        neighbourhood=neighbourhood,
+    )

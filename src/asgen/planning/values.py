@@ -1,0 +1,324 @@
+"""The planning values: options, one evaluated plan, and the Pareto front over all runs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from asgen.errors import PlanError
+
+PLAN_SOURCES: tuple[str, ...] = ("ga", "exact", "witness")
+
+
+def _readonly(array: npt.ArrayLike, dtype: type | np.dtype) -> np.ndarray:
+    out = np.array(array, dtype=dtype, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class PlanOptions:
+    """How the planner searches; the defaults are the paper's (Table of GA parameters).
+
+    Parameters
+    ----------
+    population : int or None
+        Chromosomes per generation; None means the number of parts ``n`` (the paper's
+        ``eta``). At least 4.
+    generations : int
+        Generation updates per run (the paper: 100). 0 keeps the initial population.
+    runs : int
+        Independent runs, seeded ``seed, seed + 1, ...`` (the paper: 10).
+    seed : int
+        Seed of the first run.
+    connected : bool
+        Require every part after the first to touch a part placed before it (asgen's
+        default); False gives the paper's rule (Smith's free-direction test only).
+    best_directions : bool
+        Before evaluation, give every chromosome (initial and offspring) the directions with
+        the fewest changes that keep its order feasible (``fitness.fewest_changes``; exact
+        for a fixed order, written back into the chromosome). asgen's extension: the GA then
+        searches orders and never loses Fitness 1 to a needless direction change. False
+        evaluates the direction genes as the operators left them (the paper's GA).
+    crossover_rate, mutation_rate, cut_paste_rate, break_join_rate : float
+        Probability that an offspring comes from each operator (the paper: 0.2, 0.1, 0.35,
+        0.35). Non-negative, summing to 1.
+    exact_max_parts : int or None
+        Compute the exact Pareto front (dynamic programming) when ``n`` is at most this,
+        merge it into the result and report the GA's share of its hypervolume. None means
+        the measured bound ``asgen.planning.exact.EXACT_MAX_PARTS``; 0 switches it off.
+    neighbourhood : bool
+        Run the neighbourhood check (every single-part move) of the best plan.
+
+    Examples
+    --------
+    >>> PlanOptions().rates
+    (0.2, 0.1, 0.35, 0.35)
+    >>> PlanOptions(population=8).population_for(33)
+    8
+    >>> PlanOptions(runs=0)
+    Traceback (most recent call last):
+    ...
+    asgen.errors.PlanError: runs must be at least 1, got 0
+
+    References
+    ----------
+    Kiyokawa et al., "Assembly Sequences Based on Multiple Criteria Against Products with
+    Deformable Parts", Table "GA parameters used in our experiments".
+    """
+
+    population: int | None = None
+    generations: int = 100
+    runs: int = 10
+    seed: int = 0
+    connected: bool = True
+    best_directions: bool = True
+    crossover_rate: float = 0.2
+    mutation_rate: float = 0.1
+    cut_paste_rate: float = 0.35
+    break_join_rate: float = 0.35
+    exact_max_parts: int | None = None
+    neighbourhood: bool = True
+
+    def __post_init__(self) -> None:
+        if self.population is not None and (
+            not isinstance(self.population, int) or self.population < 4
+        ):
+            raise PlanError(f"population must be None or an integer >= 4, got {self.population!r}")
+        for name, low in (("generations", 0), ("runs", 1), ("exact_max_parts", 0)):
+            value = getattr(self, name)
+            if value is None and name == "exact_max_parts":
+                continue
+            if not isinstance(value, int) or isinstance(value, bool) or value < low:
+                raise PlanError(f"{name} must be at least {low}, got {value!r}")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise PlanError(f"seed must be a non-negative integer, got {self.seed!r}")
+        rates = self.rates
+        if any(not np.isfinite(r) or r < 0 for r in rates):
+            raise PlanError(f"operator rates must be non-negative, got {rates}")
+        if abs(sum(rates) - 1.0) > 1e-9:
+            raise PlanError(f"operator rates must sum to 1, got {rates} (sum {sum(rates):g})")
+
+    @property
+    def rates(self) -> tuple[float, float, float, float]:
+        """Operator rates in the order crossover, mutation, cut-and-paste, break-and-join."""
+        return (self.crossover_rate, self.mutation_rate, self.cut_paste_rate, self.break_join_rate)
+
+    def population_for(self, n: int) -> int:
+        """Return the population size for ``n`` parts (``n`` when unset, at least 4)."""
+        return self.population if self.population is not None else max(n, 4)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the options as a JSON-safe dict (field name to value)."""
+        return {name: getattr(self, name) for name in self.__dataclass_fields__}
+
+
+@dataclass(frozen=True, slots=True)
+class Plan:
+    """One assembly sequence with its evaluation.
+
+    Parameters
+    ----------
+    order : (n,) int
+        Part indices in assembly order.
+    dirs : (n,) int
+        Direction index (``0:+x .. 5:-z``) each part moves in while it is assembled.
+    feasible : bool
+        Every step passes Smith's test (and touches an earlier part under the connected rule).
+    alpha : int
+        Insertion pairs (i into j) with j placed before i.
+    beta : int
+        Insertion pairs with i placed before j.
+    direction_changes : int
+        ``r``: steps whose direction differs from the previous step's.
+    max_cstd : int
+        ``H``: the largest constraint state transition difficulty over the steps.
+    cstd : (n,) int
+        CSTD of each step, ``sum_{j<k} C[order[j], order[k]]``.
+    insertion : float
+        Fitness 1, ``2n + alpha - beta - r`` if feasible else ``n/2``.
+    constraint : float
+        Fitness 2, ``12(n-1) - H`` if feasible else 0.
+    source : {"ga", "exact", "witness"}
+        Which search found it: the GA, the exact front, or (only when the GA found no
+        feasible sequence) the feasibility search's witness sequence.
+    """
+
+    order: npt.NDArray[np.int64]
+    dirs: npt.NDArray[np.int64]
+    feasible: bool
+    alpha: int
+    beta: int
+    direction_changes: int
+    max_cstd: int
+    cstd: npt.NDArray[np.int64]
+    insertion: float
+    constraint: float
+    source: str = "ga"
+
+    def __post_init__(self) -> None:
+        setter = object.__setattr__
+        for name in ("order", "dirs", "cstd"):
+            setter(self, name, _readonly(getattr(self, name), np.int64))
+        n = len(self.order)
+        if self.dirs.shape != (n,) or self.cstd.shape != (n,):
+            raise PlanError(f"order, dirs and cstd must all have length {n}")
+        if not np.array_equal(np.sort(self.order), np.arange(n)):
+            raise PlanError(f"order {self.order.tolist()} is not a permutation of 0..{n - 1}")
+        if self.source not in PLAN_SOURCES:
+            raise PlanError(f"plan source must be one of {PLAN_SOURCES}, got {self.source!r}")
+
+    @property
+    def n(self) -> int:
+        """Number of parts."""
+        return len(self.order)
+
+    @property
+    def fitness(self) -> tuple[float, float]:
+        """``(insertion, constraint)``: Fitness 1 and Fitness 2."""
+        return (self.insertion, self.constraint)
+
+    def key(self) -> tuple[int, ...]:
+        """Return the chromosome as a tuple ``order + dirs``, for sorting and de-duplication."""
+        return tuple(self.order.tolist()) + tuple(self.dirs.tolist())
+
+
+@dataclass(frozen=True, slots=True)
+class RunHistory:
+    """Per-generation statistics of one run (generation 0 is the initial population).
+
+    Parameters
+    ----------
+    seed : int
+        The run's seed.
+    mean_insertion, mean_constraint : (g + 1,) float
+        Mean Fitness 1 and Fitness 2 over the population after each generation.
+    feasible : (g + 1,) int
+        Number of feasible chromosomes in the population after each generation.
+    """
+
+    seed: int
+    mean_insertion: npt.NDArray[np.float64]
+    mean_constraint: npt.NDArray[np.float64]
+    feasible: npt.NDArray[np.int64]
+
+    def __post_init__(self) -> None:
+        setter = object.__setattr__
+        setter(self, "mean_insertion", _readonly(self.mean_insertion, np.float64))
+        setter(self, "mean_constraint", _readonly(self.mean_constraint, np.float64))
+        setter(self, "feasible", _readonly(self.feasible, np.int64))
+
+
+@dataclass(frozen=True, slots=True)
+class ExactInfo:
+    """What the exact (dynamic programming) front says about the GA's result.
+
+    Parameters
+    ----------
+    points : (k, 2) float
+        The exact Pareto front as ``(insertion, constraint)`` rows, sorted by insertion.
+    reference : (2,) float
+        The hypervolume reference point (``fitness.reference_point``).
+    hypervolume : float
+        Hypervolume of the exact front.
+    ga_hypervolume : float
+        Hypervolume of the GA's own front (before the exact plans were merged in).
+    seconds : float
+        Time spent on the exact front.
+    """
+
+    points: npt.NDArray[np.float64]
+    reference: npt.NDArray[np.float64]
+    hypervolume: float
+    ga_hypervolume: float
+    seconds: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", _readonly(self.points, np.float64))
+        object.__setattr__(self, "reference", _readonly(self.reference, np.float64))
+
+    @property
+    def ratio(self) -> float:
+        """The GA's share of the exact hypervolume (1.0 when the exact front has no area)."""
+        return 1.0 if self.hypervolume <= 0 else self.ga_hypervolume / self.hypervolume
+
+
+@dataclass(frozen=True, slots=True)
+class Front:
+    """The planner's result: the feasible Pareto-optimal plans over all runs.
+
+    Parameters
+    ----------
+    plans : tuple of Plan
+        Non-dominated feasible plans, duplicates removed, sorted by Fitness 1 descending,
+        then Fitness 2 descending, then chromosome.
+    best : int
+        Index in ``plans`` of the plan with the highest ``insertion + constraint``; ties go
+        to the higher constraint value, then to the earlier plan.
+    options : PlanOptions
+        The options used.
+    n : int
+        Number of parts.
+    history : tuple of RunHistory
+        One entry per run.
+    timings : tuple of (str, float)
+        Seconds per stage.
+    exact : ExactInfo or None
+        The exact front and the GA's hypervolume share, when it was computed.
+    neighbourhood : object or None
+        The neighbourhood check of the best plan (``asgen.planning.neighbourhood``).
+    """
+
+    plans: tuple[Plan, ...]
+    best: int
+    options: PlanOptions
+    n: int
+    history: tuple[RunHistory, ...] = ()
+    timings: tuple[tuple[str, float], ...] = field(default=())
+    exact: ExactInfo | None = None
+    neighbourhood: Any = None
+
+    def __post_init__(self) -> None:
+        if not self.plans:
+            raise PlanError("a front needs at least one plan")
+        if not 0 <= self.best < len(self.plans):
+            raise PlanError(f"best index {self.best} outside 0..{len(self.plans) - 1}")
+
+    @property
+    def best_plan(self) -> Plan:
+        """The plan with the highest Fitness 1 + Fitness 2."""
+        return self.plans[self.best]
+
+    @property
+    def points(self) -> npt.NDArray[np.float64]:
+        """``(k, 2) float``: (insertion, constraint) of every plan on the front."""
+        return np.array([p.fitness for p in self.plans], dtype=float).reshape(-1, 2)
+
+    @property
+    def hypervolume_ratio(self) -> float | None:
+        """The GA's share of the exact front's hypervolume, or None when not computed."""
+        return None if self.exact is None else self.exact.ratio
+
+
+def best_index(points: npt.ArrayLike) -> int:
+    """Return the row with the highest ``f1 + f2``; ties to higher ``f2``, then the first row.
+
+    Parameters
+    ----------
+    points : (k, 2) float
+        ``(insertion, constraint)`` rows.
+
+    Examples
+    --------
+    >>> best_index([[10, 5], [5, 10], [12, 1]])
+    1
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(pts) == 0:
+        raise PlanError("no plans to choose the best from")
+    # lexsort: last key is primary; the stable index order breaks remaining ties
+    order = np.lexsort((np.arange(len(pts)), -pts[:, 1], -pts.sum(axis=1)))
+    return int(order[0])

@@ -1,0 +1,269 @@
+"""From an ``Assembly`` to its ``Relations``: frame, contacts, free, cfree and C, insertions.
+
+Stages (their seconds go to ``Relations.timings``):
+
+``frame``
+    The up axis (options, then ``Assembly.up``, then the widest stable pose).
+``prepare``
+    Per part: a ray scene, surface samples, inward offsets (``geometry.prepare_part``).
+``contact``
+    Pairs whose boxes come within the contact tolerance: contact points with their own
+    facet normals, the centroid, the overlap depth (``contact.find_contact_prepared``).
+``deform``
+    Only when a part is ring-shaped or string-like: rings scaled in their plane until they
+    can leave each part they touch, strings cut down to their rigid end pieces before
+    ``prepare`` (``deformable``).
+``free``
+    The three positive directions swept, pairs pruned by swept boxes, the negative directions
+    by transpose (``free.free_matrix``).
+``cfree``
+    The 12 motions from the contact normals, upper triangle, ``C = 12 - sum cfree``.
+``insertion``
+    Peg-in-hole pairs and their axes (``motions.insertion_axis``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+import numpy.typing as npt
+
+from asgen.model.assembly import Assembly
+from asgen.relations.contact import ContactPatch, find_contact_prepared
+from asgen.relations.deformable import (
+    apply_ring_overrides,
+    deform_rings,
+    merge_deformations,
+    prepare_strings,
+)
+from asgen.relations.frame import find_up_axis
+from asgen.relations.free import free_matrix
+from asgen.relations.geometry import PartGeometry, prepare_part
+from asgen.relations.motions import constraint_free, insertion_axis
+from asgen.relations.options import RelationOptions, Tolerances, resolve_tolerances
+from asgen.relations.values import Frame, Relations
+
+Progress = Callable[[str, int, int], None]
+
+_DEFAULT_OPTIONS = RelationOptions()
+
+
+def compute_relations(
+    assembly: Assembly,
+    options: RelationOptions = _DEFAULT_OPTIONS,
+    progress: Progress | None = None,
+) -> Relations:
+    """Compute the part-pair relations of an assembly (rigid parts).
+
+    Parameters
+    ----------
+    assembly : Assembly
+        Parts in their assembled pose.
+    options : RelationOptions
+        Tolerances, up axis, sampling.
+    progress : callable (stage, done, total) or None
+        Told how far each stage is; the stages are listed in the module docstring.
+
+    Returns
+    -------
+    Relations
+        Matrices in the assembly frame, with the tolerances used, the warnings (overlaps in
+        the assembled pose with their depth, non-watertight parts) and the seconds per stage.
+
+    References
+    ----------
+    Kiyokawa et al., section "Extraction of Part Relationships between Rigid Parts".
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from asgen.model import Assembly, Part
+    >>> bottom = trimesh.creation.box([40, 40, 10])
+    >>> top = trimesh.creation.box([20, 20, 10])
+    >>> _ = top.apply_translation([0, 0, 10])
+    >>> rel = compute_relations(Assembly((Part("bottom", bottom), Part("top", top))))
+    >>> rel.frame.up, int(rel.C[0, 1]), rel.free[:, 1, 0].astype(int).tolist()
+    ('+z', 5, [1, 1, 1, 1, 1, 0])
+    """
+    report = progress if progress is not None else _silent
+    timings: list[tuple[str, float]] = []
+    clock = time.perf_counter()
+
+    def lap(stage: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        timings.append((stage, now - clock))
+        clock = now
+
+    n = assembly.n
+    names = assembly.names
+    meshes = [p.mesh for p in assembly.parts]
+    warnings = list(assembly.warnings)
+    for part in assembly.parts:
+        if not part.mesh.is_watertight and not any(
+            f"part {part.name!r} is not watertight" in w for w in warnings
+        ):
+            warnings.append(
+                f"part {part.name!r} is not watertight; its contacts and sweeps "
+                "are computed from its faces as they are"
+            )
+    report("frame", 0, 1)
+    up = options.up or assembly.up or find_up_axis(meshes)
+    frame = Frame(up)
+    axes = frame.vectors_in_model()[::2].copy()
+    tol = resolve_tolerances(
+        options,
+        assembly.scale(),
+        assembly.contact_tolerance,
+        assembly.penetration_tolerance,
+        area=float(sum(m.area for m in meshes)),
+    )
+    report("frame", 1, 1)
+    lap("frame")
+
+    deformable = any(kind != "rigid" for kind in assembly.kinds)
+    if deformable:
+        # String parts act through their rigid end pieces only (relations/deformable.py).
+        strings = prepare_strings(assembly, tol)
+        meshes = list(strings.meshes)
+    rng = np.random.default_rng(options.seed)
+    parts: list[PartGeometry] = []
+    for k, mesh in enumerate(meshes):
+        parts.append(prepare_part(mesh, tol.spacing, rng))
+        report("prepare", k + 1, n)
+    lap("prepare")
+
+    patches = find_contacts(parts, tol, lambda done, total: report("contact", done, total))
+    contact = np.zeros((n, n), bool)
+    centroid = np.full((n, n, 3), np.nan)
+    overlap = np.zeros((n, n))
+    for (i, j), patch in patches.items():
+        contact[i, j] = contact[j, i] = True
+        centroid[i, j] = centroid[j, i] = patch.centroid
+        overlap[i, j] = overlap[j, i] = patch.depth
+        if patch.buried:
+            warnings.append(
+                f"parts {names[i]!r} and {names[j]!r} interpenetrate deeper than the overlap "
+                f"limit ({tol.overlap_limit:.3g} {assembly.units}) at {patch.buried} sample "
+                "points: the model looks broken there; they are read as in contact, and the "
+                "sweeps count that interpenetration as blocking"
+            )
+        if patch.depth > tol.penetration:
+            warnings.append(
+                f"parts {names[i]!r} and {names[j]!r} overlap by "
+                f"{patch.depth:.3g} {assembly.units} in the assembled pose; read as "
+                "touching, only penetration added by a motion counts"
+            )
+    lap("contact")
+
+    if deformable:
+        report("deform", 0, 1)
+        rings = deform_rings(assembly, parts, patches, tol, axes, options.ring_search)
+        warnings += list(strings.warnings) + list(rings.warnings)
+        deformations = merge_deformations(assembly, strings.deformations, rings.deformations)
+        report("deform", 1, 1)
+        lap("deform")
+    else:
+        deformations = ()
+
+    erosion = tol.penetration + overlap
+    free = free_matrix(parts, axes, erosion, lambda done, total: report("free", done, total))
+    lap("free")
+
+    cfree = np.ones((12, n, n), bool)
+    flip = np.arange(12) ^ 1
+    for k, ((i, j), patch) in enumerate(sorted(patches.items())):
+        flags = constraint_free(patch, axes, tol.sin_angle)
+        if patch.buried and not patch.facing.any():
+            flags[:] = False  # interpenetrating, with no face contact to read: stuck
+        cfree[:, i, j] = flags
+        cfree[flip, j, i] = flags
+        report("cfree", k + 1, len(patches))
+    if deformable:
+        free, cfree = apply_ring_overrides(rings, free, cfree)
+    C = np.where(contact, 12 - cfree.sum(axis=0), 0).astype(np.int64)
+    lap("cfree")
+
+    insertion = np.zeros((n, n), bool)
+    axis = np.full((n, n), -1, np.int64)
+    for k, ((i, j), patch) in enumerate(sorted(patches.items())):
+        found, sense = insertion_axis(patch, cfree[:, i, j], free[:, i, j], axes, tol.sin_angle)
+        if sense > 0:
+            insertion[i, j], axis[i, j] = True, found
+        elif sense < 0:
+            insertion[j, i], axis[j, i] = True, found
+        report("insertion", k + 1, len(patches))
+    ring = np.array([kind == "ring" for kind in assembly.kinds])
+    insertion[ring, :] = insertion[:, ring] = False
+    axis[~insertion] = -1
+    lap("insertion")
+
+    return Relations(
+        names=names,
+        kinds=assembly.kinds,
+        frame=frame,
+        free=free,
+        contact=contact,
+        cfree=cfree,
+        C=C,
+        insertion=insertion,
+        insertion_axis=axis,
+        contact_centroid=centroid,
+        overlap=overlap,
+        contact_tolerance=tol.contact,
+        penetration_tolerance=tol.penetration,
+        units=assembly.units,
+        deformations=deformations,
+        warnings=tuple(warnings),
+        timings=tuple(timings),
+    )
+
+
+def find_contacts(
+    parts: list[PartGeometry],
+    tol: Tolerances,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[tuple[int, int], ContactPatch]:
+    """Contact patches of every pair ``i < j`` that touches or overlaps.
+
+    Parameters
+    ----------
+    parts : list of PartGeometry
+        The prepared parts.
+    tol : Tolerances
+        Contact tolerance and overlap limit.
+    progress : callable (done, total) or None
+        Called after each candidate pair.
+
+    Returns
+    -------
+    dict
+        ``{(i, j): ContactPatch}`` with the patch of i against j (normals from i into j).
+    """
+    n = len(parts)
+    if n < 2:
+        return {}
+    bounds = np.array([p.bounds for p in parts])
+    near = _boxes_near(bounds, tol.contact)
+    angle = float(np.degrees(np.arcsin(tol.sin_angle)))
+    candidates = np.argwhere(np.triu(near, 1))
+    patches: dict[tuple[int, int], ContactPatch] = {}
+    for k, (i, j) in enumerate(candidates):
+        patch = find_contact_prepared(parts[i], parts[j], tol.contact, tol.overlap_limit, angle)
+        if patch is not None:
+            patches[(int(i), int(j))] = patch
+        if progress is not None:
+            progress(k + 1, len(candidates))
+    return patches
+
+
+def _boxes_near(bounds: npt.NDArray[np.float64], margin: float) -> npt.NDArray[np.bool_]:
+    lo, hi = bounds[:, 0], bounds[:, 1]
+    near = (lo[:, None] <= hi[None] + margin) & (lo[None] <= hi[:, None] + margin)
+    return np.asarray(near.all(axis=2), dtype=bool)
+
+
+def _silent(stage: str, done: int, total: int) -> None:
+    """Progress sink that does nothing."""

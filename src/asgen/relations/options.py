@@ -1,0 +1,181 @@
+"""Options of the relations computation: tolerances, sampling, thresholds."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from asgen.errors import ModelError
+
+if TYPE_CHECKING:
+    from asgen.relations.deformable import RingSearchOptions
+
+_MODEL_AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+
+#: Default contact tolerance as a fraction of the assembly's bounding-box diagonal.
+CONTACT_FRACTION = 5e-4
+#: Default penetration tolerance as a fraction of the assembly's bounding-box diagonal.
+PENETRATION_FRACTION = 4e-4
+#: Default largest overlap in the assembled pose that is still read as a contact, as a fraction.
+OVERLAP_FRACTION = 1e-2
+#: Default sample spacing on part surfaces, as a fraction of the diagonal.
+SPACING_FRACTION = 1 / 300
+#: The default spacing is widened so that all parts together get at most this many samples.
+SAMPLE_BUDGET = 200_000
+
+
+@dataclass(frozen=True, slots=True)
+class RelationOptions:
+    """How relations are computed. Lengths are in model units; None means "from the model".
+
+    Parameters
+    ----------
+    contact_tolerance : float or None
+        Two surfaces closer than this are in contact. Default ``5e-4`` of the assembly's
+        bounding-box diagonal (0.14 mm for the WRS belt drive, diagonal 272 mm). Chosen from
+        that model's data: its pairwise distances fall into fits drawn as touching (at most
+        0.041 mm: the idler pin in its panel slot; meshing error of line-to-line fits,
+        0.01-0.03 mm) and real clearances (from 0.198 mm: the washer on the idler pin), with
+        nothing in between. The default sits in that empty band, so the two mate pairs with
+        real gaps, washer-nut (0.20 mm) and bearing-end cap (0.85 mm), are *not* in contact.
+        Both parts stay connected to the product through what really holds them: the nut is
+        on the idler pin's thread (overlap 0.54 mm), the end cap on the shaft (overlap
+        1.0 mm). ``contact_tolerance=0.9`` makes both pairs touch (and the washer the pin).
+    penetration_tolerance : float or None
+        A motion that pushes a part into another by less than this is allowed (sliding
+        along a contact). Default ``4e-4`` of the diagonal (0.11 mm for the WRS model),
+        above the meshing error of curved fits (a 10 mm pin of 32 facets: 0.024 mm).
+    overlap_limit : float or None
+        Deepest overlap in the assembled pose that is read as "in contact" (placement
+        errors, press fits, threads drawn at nominal size). Default ``1e-2`` of the
+        diagonal (2.7 mm for the WRS model, whose deepest overlap is 1.6 mm).
+    up : str or None
+        The model axis that points up (``"+y"``); None takes ``Assembly.up``, and if
+        that is None too, the stable pose with the widest bottom face.
+    sample_spacing : float or None
+        Mean distance between the surface samples used for contacts and sweeps.
+        Default ``1/300`` of the diagonal (0.91 mm for the WRS model, 180k samples),
+        widened where the parts' total area would need more than 200 000 samples (compact
+        models). Every vertex and every face centre is a sample as well, so small
+        features are never missed.
+    angle_tolerance : float
+        Degrees. A contact normal blocks a motion only if the motion points into the
+        other part by more than this angle, so that a 32-facet (and a 16-facet) cylinder
+        counts as round: a pin may rotate about its own axis. Default 12.
+    seed : int
+        Seed of the surface sampling (the result is the same for the same seed).
+    ring_search : RingSearchOptions or None
+        How ring-shaped parts are scaled (``asgen.relations.deformable``); None for its
+        defaults.
+
+    Examples
+    --------
+    >>> RelationOptions(contact_tolerance=0.1).contact_tolerance
+    0.1
+    >>> RelationOptions(up="y").up
+    '+y'
+    """
+
+    contact_tolerance: float | None = None
+    penetration_tolerance: float | None = None
+    overlap_limit: float | None = None
+    up: str | None = None
+    sample_spacing: float | None = None
+    angle_tolerance: float = 12.0
+    seed: int = 0
+    ring_search: RingSearchOptions | None = None
+
+    def __post_init__(self) -> None:
+        for name in (
+            "contact_tolerance",
+            "penetration_tolerance",
+            "overlap_limit",
+            "sample_spacing",
+        ):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ModelError(f"relation option {name} must be a number, got {value!r}")
+            if not math.isfinite(value) or value < 0 or (name == "sample_spacing" and value == 0):
+                raise ModelError(
+                    f"relation option {name} must be a finite positive length, got {value!r}"
+                )
+            object.__setattr__(self, name, float(value))
+        if self.up is not None:
+            up = self.up.strip().lower()
+            if up in ("x", "y", "z"):
+                up = "+" + up
+            if up not in _MODEL_AXES:
+                raise ModelError(
+                    f"relation option up must be one of {', '.join(_MODEL_AXES)}, got {self.up!r}"
+                )
+            object.__setattr__(self, "up", up)
+        if not 0.0 <= float(self.angle_tolerance) < 45.0:
+            raise ModelError(
+                f"relation option angle_tolerance must lie in [0, 45) degrees, "
+                f"got {self.angle_tolerance!r}"
+            )
+        if self.ring_search is not None:
+            from asgen.relations.deformable import RingSearchOptions
+
+            if not isinstance(self.ring_search, RingSearchOptions):
+                raise ModelError(
+                    f"relation option ring_search must be a RingSearchOptions, "
+                    f"got {self.ring_search!r}"
+                )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ModelError(
+                f"relation option seed must be a non-negative integer, got {self.seed!r}"
+            )
+
+
+@dataclass(frozen=True, slots=True)
+class Tolerances:
+    """The resolved lengths of one computation, in model units.
+
+    Parameters
+    ----------
+    contact, penetration, overlap_limit, spacing : float
+        See ``RelationOptions``.
+    sin_angle : float
+        Sine of the angle tolerance.
+    """
+
+    contact: float
+    penetration: float
+    overlap_limit: float
+    spacing: float
+    sin_angle: float
+
+
+def resolve_tolerances(
+    options: RelationOptions,
+    scale: float,
+    contact: float | None = None,
+    penetration: float | None = None,
+    area: float = 0.0,
+) -> Tolerances:
+    """Turn options into lengths for a model whose bounding-box diagonal is ``scale``.
+
+    ``contact`` and ``penetration`` are the assembly's own settings (``asgen.toml``),
+    used when the options leave them None; ``area`` is the parts' total surface area, which
+    widens the default sample spacing to keep within ``SAMPLE_BUDGET`` samples.
+    """
+    if not math.isfinite(scale) or scale <= 0:
+        raise ModelError(f"assembly has a degenerate size ({scale!r}); cannot set tolerances")
+
+    def pick(*values: float | None) -> float:
+        return next(float(v) for v in values if v is not None)
+
+    return Tolerances(
+        contact=pick(options.contact_tolerance, contact, CONTACT_FRACTION * scale),
+        penetration=pick(options.penetration_tolerance, penetration, PENETRATION_FRACTION * scale),
+        overlap_limit=pick(options.overlap_limit, OVERLAP_FRACTION * scale),
+        spacing=pick(
+            options.sample_spacing,
+            max(SPACING_FRACTION * scale, math.sqrt(max(area, 0.0) / SAMPLE_BUDGET)),
+        ),
+        sin_angle=math.sin(math.radians(options.angle_tolerance)),
+    )

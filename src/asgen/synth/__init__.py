@@ -1,0 +1,1 @@
+"""Synthetic products for tests, benchmarks and examples: geometry and hand-made relations."""

@@ -1,0 +1,143 @@
+"""The command line as a user runs it: real processes, real files, exit codes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from asgen.model import Assembly
+from asgen.relations import Relations
+from asgen.relations.io import read_relations, write_relations
+from assemblies import caged_block, stacked_boxes
+
+
+def asgen(*args: str | Path, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "asgen", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+
+
+def export(assembly: Assembly, folder: Path) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    for part in assembly.parts:
+        part.mesh.export(folder / f"{part.name}.stl")
+    return folder
+
+
+def stack_relations(n: int = 4) -> Relations:
+    """A tower of n blocks, each resting on the one below: only -z from above assembles it."""
+    free = np.ones((6, n, n), bool)
+    C = np.zeros((n, n), int)
+    for k in range(1, n):
+        for j in range(k):
+            free[5, k, j] = free[4, j, k] = False  # k cannot go down through anything below
+        C[k, k - 1] = C[k - 1, k] = 5
+    return Relations.from_matrices([f"block{k}" for k in range(n)], free, C=C)
+
+
+def assert_clean_error(result: subprocess.CompletedProcess[str], *words: str) -> None:
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("command", ["relations", "plan"])
+def test_missing_path_is_one_line_exit_2_and_no_output(tmp_path: Path, command: str) -> None:
+    result = asgen(command, tmp_path / "nowhere", "-o", tmp_path / "out", cwd=tmp_path)
+    assert_clean_error(result, "nowhere")
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_models_are_one_line_errors_naming_the_file(tmp_path: Path) -> None:
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert_clean_error(asgen("relations", empty, "-o", tmp_path / "r.json", cwd=tmp_path), "empty")
+    corrupt = export(stacked_boxes(), tmp_path / "corrupt")
+    (corrupt / "top.stl").write_bytes(b"solid top\n facet normal 0 0 1\n garbage")
+    assert_clean_error(
+        asgen("relations", corrupt, "-o", tmp_path / "r.json", cwd=tmp_path), "top.stl"
+    )
+    config = export(stacked_boxes(), tmp_path / "config")
+    (config / "asgen.toml").write_text("units = 'mm'\nupp = '+z'\n")
+    assert_clean_error(
+        asgen("relations", config, "-o", tmp_path / "r.json", cwd=tmp_path), "asgen.toml", "upp"
+    )
+    assert not (tmp_path / "r.json").exists()
+
+
+def test_relations_command_writes_valid_relations_and_a_summary(tmp_path: Path) -> None:
+    model = export(stacked_boxes(), tmp_path / "boxes")
+    result = asgen("relations", model, "-o", tmp_path / "rel.json", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    rel = read_relations(tmp_path / "rel.json")
+    assert rel.names == ("bottom", "top")
+    top, bottom = rel.index("top"), rel.index("bottom")
+    assert not rel.free[5, top, bottom] and rel.free[4, top, bottom]
+    assert rel.C[top, bottom] == 5
+    assert "pairs in contact" in result.stdout and "up axis" in result.stdout
+
+
+def test_plan_then_check_agree_and_plan_is_deterministic(tmp_path: Path) -> None:
+    write_relations(stack_relations(5), tmp_path / "tower.json")
+    first = asgen(
+        "plan", "tower.json", "-o", "a", "--runs", "3", "--generations", "20", cwd=tmp_path
+    )
+    assert first.returncode == 0, first.stderr
+    second = asgen(
+        "plan", "tower.json", "-o", "b", "--runs", "3", "--generations", "20", cwd=tmp_path
+    )
+    assert second.returncode == 0, second.stderr
+    a = json.loads((tmp_path / "a" / "plan.json").read_text())
+    b = json.loads((tmp_path / "b" / "plan.json").read_text())
+    a.pop("timings"), b.pop("timings")
+    assert a == b
+    best = a["plans"][a["best"]]
+    assert [s["part"] for s in best["steps"]] == [f"block{k}" for k in range(5)]
+    # the blocks may come down or slide in, but all the same way (no direction change)
+    directions = {s["direction"] for s in best["steps"]}
+    assert len(directions) == 1 and "+z" not in directions
+    assert "block4" in first.stdout and "hypervolume" in first.stdout
+    checked = asgen("check", "tower.json", "a/plan.json", cwd=tmp_path)
+    assert checked.returncode == 0, checked.stdout + checked.stderr
+    assert "INFEASIBLE" not in checked.stdout
+
+
+def test_check_names_the_blocking_parts_of_a_bad_sequence(tmp_path: Path) -> None:
+    write_relations(stack_relations(3), tmp_path / "tower.json")
+    (tmp_path / "seq.txt").write_text("block0 -z\nblock2 -z  # skips block1\nblock1 +z\n")
+    result = asgen("check", "tower.json", "seq.txt", cwd=tmp_path)
+    assert result.returncode == 1, result.stdout + result.stderr
+    rows = result.stdout.splitlines()
+    floating = next(row for row in rows if "block2" in row and "-z" in row)
+    assert "touches no placed part" in floating  # block1 is not there yet
+    from_below = next(row for row in rows if "block1" in row and "+z" in row)
+    assert "block0" in from_below and "block2" not in from_below  # it comes up through block0
+    assert "INFEASIBLE" in result.stdout
+
+
+def test_check_rejects_a_sequence_with_an_unknown_part(tmp_path: Path) -> None:
+    write_relations(stack_relations(3), tmp_path / "tower.json")
+    (tmp_path / "seq.txt").write_text("block0 -z\nblock9 -z\nblock1 -z\n")
+    assert_clean_error(asgen("check", "tower.json", "seq.txt", cwd=tmp_path), "seq.txt:2", "block9")
+
+
+def test_plan_of_a_locked_model_names_the_parts_and_writes_nothing(tmp_path: Path) -> None:
+    model = export(caged_block(), tmp_path / "caged")
+    result = asgen("plan", model, "-o", tmp_path / "out", cwd=tmp_path)
+    assert result.returncode == 3, result.stdout + result.stderr
+    assert "cage" in result.stderr and "block" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "out").exists()

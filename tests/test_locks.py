@@ -1,0 +1,254 @@
+"""Locked parts, contact groups and the disassembly search, against brute force."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from asgen.errors import InfeasibleError
+from asgen.planning.exact import exact_front
+from asgen.planning.fitness import evaluate
+from asgen.planning.locks import (
+    ensure_feasible,
+    find_contact_groups,
+    find_locked_parts,
+    find_sequence,
+)
+from asgen.relations import compute_relations
+from asgen.relations.values import Relations
+from asgen.synth.relations import lock_parts, random_relations
+from assemblies import caged_block, stacked_boxes
+
+
+def block(free, k, d, j):
+    """Part k moved along direction d hits part j (and j moved the other way hits k)."""
+    free[d, k, j] = free[d ^ 1, j, k] = False
+
+
+def relations(free, C=None):
+    n = free.shape[1]
+    return Relations.from_matrices([f"p{i}" for i in range(n)], free, C)
+
+
+def is_locked(free, members):
+    return all(any(not free[d, k, j] for j in members if j != k) for k in members for d in range(6))
+
+
+def three_part_interlock(n=5):
+    """1 is blocked along x by 2 and along y, z by 3; 2 is blocked along +y by 1 and
+    otherwise by 3; so 3 is blocked by 1 (y, z) and 2 (x). No two of them lock."""
+    free = np.ones((6, n, n), bool)
+    for d, j in ((0, 2), (1, 2), (2, 3), (3, 3), (4, 3), (5, 3)):
+        block(free, 1, d, j)
+    block(free, 2, 2, 1)
+    for d in (0, 1, 3, 4, 5):
+        block(free, 2, d, 3)
+    return free
+
+
+def test_three_parts_interlocking():
+    free = three_part_interlock()
+    for pair in itertools.combinations((1, 2, 3), 2):
+        assert not is_locked(free, pair)
+    assert find_locked_parts(relations(free)) == (1, 2, 3)
+
+
+def test_part_caged_in_another():
+    free = np.ones((6, 4, 4), bool)
+    free[:, 2, 0] = free[:, 0, 2] = False  # a ball (2) inside a closed shell (0)
+    assert find_locked_parts(relations(free)) == (0, 2)
+
+
+def test_part_caged_between_two_halves():
+    """A ball (0) between two shell halves: the lower half (1) blocks it along -z, +-x, +-y,
+    the upper half (2) along +z. The upper half sits in the lower one under a lip (blocked
+    along x, y and +z by it); it could only go down, where the ball is. No two of the three
+    lock: without the ball the upper half leaves downwards, without a half the ball leaves."""
+    free = np.ones((6, 4, 4), bool)
+    for d in (0, 1, 2, 3, 5):
+        block(free, 0, d, 1)
+    block(free, 0, 4, 2)
+    for d in (0, 1, 2, 3, 4):
+        block(free, 2, d, 1)
+    for pair in itertools.combinations((0, 1, 2), 2):
+        assert not is_locked(free, pair)
+    assert find_locked_parts(relations(free)) == (0, 1, 2)
+
+
+def test_smallest_of_two_locks_is_found():
+    free = np.ones((6, 7, 7), bool)
+    free[:, :5, :5] = three_part_interlock()  # parts 1, 2, 3
+    free[:, 4, 6] = free[:, 6, 4] = False  # parts 4 and 6 cage each other
+    assert find_locked_parts(relations(free)) == (4, 6)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_feasible_products_return_none_and_give_a_sequence(seed):
+    rel = random_relations(
+        int(np.random.default_rng(seed).integers(5, 40)), np.random.default_rng(seed)
+    )
+    assert find_locked_parts(rel) is None
+    ensure_feasible(rel)
+    for connected in (True, False):
+        order, dirs = find_sequence(rel, connected=connected)
+        assert bool(evaluate(rel, order, dirs, connected=connected).feasible[0])
+
+
+def random_blocking(n, rng, p_free):
+    upper = rng.random((6, n, n)) < p_free
+    free = np.ones((6, n, n), bool)
+    iu = np.triu_indices(n, 1)
+    for d in range(6):
+        free[d][iu] = upper[d][iu]
+        free[d ^ 1].T[iu] = upper[d][iu]
+    return free
+
+
+def sequence_exists(free):
+    """Brute force over all orders: each part free, in some direction, against all earlier."""
+    n = free.shape[1]
+    return any(
+        all(any(free[d, order[k], list(order[:k])].all() for d in range(6)) for k in range(n))
+        for order in itertools.permutations(range(n))
+    )
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_smallest_lock_equals_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 8))
+    free = random_blocking(n, rng, p_free=float(rng.uniform(0.2, 0.6)))
+    locked_sets = [
+        s
+        for size in range(2, n + 1)
+        for s in itertools.combinations(range(n), size)
+        if is_locked(free, s)
+    ]
+    found = find_locked_parts(relations(free))
+    if not locked_sets:
+        assert found is None
+    else:
+        assert found is not None and is_locked(free, found)
+        assert len(found) == min(len(s) for s in locked_sets)
+    assert (found is None) == sequence_exists(free)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_connected_sequence_search_agrees_with_exact_front(seed):
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(3, 8))
+    free = random_blocking(n, rng, p_free=0.7)
+    C = np.triu((rng.random((n, n)) < 0.45) * 5, 1)
+    rel = relations(free, C + C.T)
+    found = find_sequence(rel, connected=True)
+    exists = len(exact_front(rel, connected=True).points) > 0
+    assert (found is not None) == exists
+    if found is not None:
+        assert bool(evaluate(rel, *found, connected=True).feasible[0])
+
+
+def test_planted_locks_are_found():
+    for seed, members in enumerate(([0, 3], [1, 2, 5], [0, 4, 6, 7])):
+        rel = lock_parts(
+            random_relations(9, np.random.default_rng(seed)), members, np.random.default_rng(seed)
+        )
+        found = find_locked_parts(rel)
+        assert found is not None and set(found) <= set(members)
+        assert is_locked(rel.free, found)
+        assert find_sequence(rel, connected=False) is None
+        with pytest.raises(InfeasibleError) as err:
+            ensure_feasible(rel)
+        assert err.value.parts == tuple(rel.names[k] for k in found)
+        assert "lock each other" in str(err.value)
+
+
+def test_disconnected_contact_graph_is_reported_as_groups():
+    free = np.ones((6, 5, 5), bool)
+    C = np.zeros((5, 5), int)
+    for i, j in ((0, 1), (1, 2), (3, 4)):
+        C[i, j] = C[j, i] = 5
+    rel = relations(free, C)
+    assert find_contact_groups(rel) == ((0, 1, 2), (3, 4))
+    assert find_locked_parts(rel) is None
+    ensure_feasible(rel, connected=False)
+    assert find_sequence(rel, connected=True) is None
+    with pytest.raises(InfeasibleError, match=r"2 groups .*\{p0, p1, p2\}; \{p3, p4\}") as err:
+        ensure_feasible(rel, connected=True)
+    assert err.value.parts == ("p3", "p4")
+
+
+def connected_orders(rel):
+    """Brute force: the orders in which every part is free (some direction) against all
+    earlier ones and touches one of them."""
+    n = rel.n
+    return [
+        order
+        for order in itertools.permutations(range(n))
+        if all(
+            any(rel.free[d, order[k], list(order[:k])].all() for d in range(6))
+            and (k == 0 or rel.contact[order[k], list(order[:k])].any())
+            for k in range(n)
+        )
+    ]
+
+
+def test_connected_search_backtracks_out_of_a_dead_end():
+    """Found by search. Contacts 0-1, 0-2, 0-4, 1-2, 1-3, 2-3; part 1 is free upwards, so
+    disassembly tries it first, leaving the path 4-0-2-3 whose ends 4 and 3 are both stuck
+    (and 0, 2 would cut it): no connected sequence ends with part 1. Removing 2 first works."""
+    blocked_by = {  # (part, direction): parts it hits
+        (0, 0): (1, 2, 3, 4),
+        (0, 1): (4,),
+        (0, 2): (2, 3),
+        (0, 3): (2, 3),
+        (0, 5): (2,),
+        (1, 0): (2, 4),
+        (1, 1): (0,),
+        (1, 3): (2, 3, 4),
+        (2, 1): (0, 1, 3),
+        (2, 2): (0, 1, 4),
+        (2, 3): (0, 4),
+        (2, 4): (0,),
+        (3, 0): (2, 4),
+        (3, 1): (0, 4),
+        (3, 2): (0, 1),
+        (3, 3): (0,),
+        (3, 4): (4,),
+        (3, 5): (4,),
+        (4, 0): (0, 3),
+        (4, 1): (0, 1, 3),
+        (4, 2): (1, 2),
+        (4, 3): (2,),
+        (4, 4): (3,),
+        (4, 5): (3,),
+    }
+    free = np.ones((6, 5, 5), bool)
+    for (k, d), parts in blocked_by.items():
+        for j in parts:
+            block(free, k, d, j)
+    C = np.zeros((5, 5), int)
+    for i, j in ((0, 1), (0, 2), (0, 4), (1, 2), (1, 3), (2, 3)):
+        C[i, j] = C[j, i] = 5
+    rel = relations(free, C)
+    orders = connected_orders(rel)
+    assert orders and not any(order[-1] == 1 for order in orders)
+    assert free[4, 1].all()  # 1 could leave upwards
+    order, dirs = find_sequence(rel, connected=True)
+    assert tuple(order) in orders
+    assert bool(evaluate(rel, order, dirs).feasible[0])
+
+
+def test_real_geometry_block_in_a_closed_cage_is_locked():
+    """Meshes through the relations stage: a cube filling the cavity of a closed cage (two
+    shells, one part) can leave in no direction; a cube resting on a plate can."""
+    caged = compute_relations(caged_block())
+    assert find_locked_parts(caged) == (0, 1)
+    with pytest.raises(InfeasibleError) as err:
+        ensure_feasible(caged)
+    assert err.value.parts == ("cage", "block")
+    stacked = compute_relations(stacked_boxes())
+    assert find_locked_parts(stacked) is None
+    order, dirs = find_sequence(stacked)
+    assert order.tolist() == [0, 1] and dirs.tolist() == [5, 5]  # top comes down on bottom

@@ -1,0 +1,146 @@
+"""Relations of the real WRS models (rigid parts; ../shared/data)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from asgen.directions import DIRECTIONS
+from asgen.model import Assembly, Part
+from asgen.relations import RelationOptions, Relations, compute_relations
+from conftest import real_model
+from test_relations_synthetic import check_identities
+
+#: The two mate pairs with a real gap in the file (pairwise_check.txt), in mm.
+GAPPED_MATES = {("bearing", "end_cap"): 0.85, ("m6_washer", "m6_nut"): 0.20}
+
+
+def _load(name: str) -> Assembly:
+    """The real model with every part rigid (the belt's ring search is tested elsewhere)."""
+    from asgen.model.load import load_assembly
+
+    loaded = load_assembly(real_model(name))
+    parts = tuple(Part(p.name, p.mesh, source=p.source) for p in loaded.parts)
+    return Assembly(parts, units=loaded.units, source=loaded.source, warnings=loaded.warnings)
+
+
+def _meta(name: str) -> Path:
+    return real_model(name).parent / f"{name}.meta"
+
+
+@pytest.fixture(scope="module")
+def wrs2020() -> tuple[Assembly, Relations]:
+    assembly = _load("wrs2020_belt_drive")
+    return assembly, compute_relations(assembly)
+
+
+def _by_stem(rel: Relations, stem: str) -> int:
+    (index,) = [k for k, name in enumerate(rel.names) if name.split("_", 1)[1] == stem]
+    return index
+
+
+def _model_direction_permutation(rel: Relations) -> list[int]:
+    """Assembly direction index of each model direction (+x -x +y -y +z -z of the file)."""
+    vectors = rel.frame.vectors_in_model()
+    model = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]
+    return [int(np.argmax(vectors @ v)) for v in model]
+
+
+def test_identities_and_frame(wrs2020: tuple[Assembly, Relations]) -> None:
+    _, rel = wrs2020
+    check_identities(rel)
+    assert rel.frame.up == "+y"
+    assert rel.contact_tolerance == pytest.approx(0.136, abs=0.001)
+
+
+def test_mate_pairs_in_contact(wrs2020: tuple[Assembly, Relations]) -> None:
+    _, rel = wrs2020
+    manifest = json.loads((_meta("wrs2020_belt_drive") / "manifest.json").read_text())
+    for mate in manifest["mates"]:
+        i, j = _by_stem(rel, mate["parent"]), _by_stem(rel, mate["child"])
+        gapped = (mate["parent"], mate["child"]) in GAPPED_MATES
+        # The default contact tolerance (0.14 mm here) keeps real gaps as gaps.
+        assert rel.contact[i, j] != gapped, (mate["parent"], mate["child"])
+    # What holds the gapped parts: the end cap sits on the shaft, the nut on the pin thread.
+    assert rel.contact[_by_stem(rel, "end_cap"), _by_stem(rel, "shaft")]
+    assert rel.contact[_by_stem(rel, "m6_nut"), _by_stem(rel, "idler_pin")]
+    wide = compute_relations(wrs2020[0], RelationOptions(contact_tolerance=0.9))
+    for parent, child in GAPPED_MATES:
+        assert wide.contact[_by_stem(wide, parent), _by_stem(wide, child)]
+
+
+def test_shaft_free_from_bearing_only_along_its_axis(wrs2020: tuple[Assembly, Relations]) -> None:
+    _, rel = wrs2020
+    shaft, bearing = _by_stem(rel, "shaft"), _by_stem(rel, "bearing")
+    along = rel.frame.to_assembly([0.0, 0.0, 1.0])  # the shaft axis is model z
+    axis = int(np.argmax(np.abs(along)))
+    assert [DIRECTIONS[d] for d in np.flatnonzero(rel.free[:, shaft, bearing])] == [
+        DIRECTIONS[2 * axis],
+        DIRECTIONS[2 * axis + 1],
+    ]
+    assert rel.insertion[shaft, bearing] and rel.insertion_axis[shaft, bearing] == axis
+    assert rel.C[shaft, bearing] == 8
+
+
+def test_insertions(wrs2020: tuple[Assembly, Relations]) -> None:
+    _, rel = wrs2020
+    bearing, panel = _by_stem(rel, "bearing"), _by_stem(rel, "panel_bearing")
+    assert rel.insertion[bearing, panel] and not rel.insertion[panel, bearing]
+    pin = _by_stem(rel, "idler_pin")
+    for outer in ("idler_pulley", "m6_nut"):
+        assert rel.insertion[pin, _by_stem(rel, outer)]
+    shaft = _by_stem(rel, "shaft")
+    for outer in ("bearing_spacer", "output_pulley", "end_cap"):
+        assert rel.insertion[shaft, _by_stem(rel, outer)]
+    assert not rel.insertion[:, shaft].any()  # nothing goes into the shaft
+
+
+def test_overlaps_are_warned_with_depth(wrs2020: tuple[Assembly, Relations]) -> None:
+    _, rel = wrs2020
+    shaft, cap = _by_stem(rel, "shaft"), _by_stem(rel, "end_cap")
+    assert rel.overlap[shaft, cap] == pytest.approx(1.0, abs=0.05)  # pairwise_check: 1.00
+    pin, nut = _by_stem(rel, "idler_pin"), _by_stem(rel, "m6_nut")
+    assert rel.overlap[pin, nut] == pytest.approx(0.54, abs=0.05)
+    assert any("'08_shaft' and '09_end_cap' overlap by 1 mm" in w for w in rel.warnings)
+    assert sum("not watertight" in w and "11_output_pulley" in w for w in rel.warnings) == 1
+
+
+def test_free_matches_reference(wrs2020: tuple[Assembly, Relations]) -> None:
+    _, rel = wrs2020
+    reference = json.loads((_meta("wrs2020_belt_drive") / "free_reference.json").read_text())
+    assert tuple(reference["names"]) == rel.names
+    ours = rel.free[_model_direction_permutation(rel)]
+    assert (ours == np.array(reference["free"], bool)).all()
+
+
+def test_surprise_variant() -> None:
+    assembly = _load("wrs2019_surprise")
+    rel = compute_relations(assembly)
+    check_identities(rel)
+    assert rel.frame.up == "+y"
+    reference = json.loads((_meta("wrs2019_surprise") / "free_reference.json").read_text())
+    ours = rel.free[_model_direction_permutation(rel)]
+    differ = int((ours != np.array(reference["free"], bool)).sum())
+    assert differ == 0, differ
+
+
+def test_belt_as_ring_changes_only_the_belt(wrs2020: tuple[Assembly, Relations]) -> None:
+    from asgen.model.load import load_assembly
+
+    _, rigid = wrs2020
+    loaded = load_assembly(real_model("wrs2020_belt_drive"))
+    rel = compute_relations(loaded)
+    check_identities(rel)
+    belt = rel.index("06_belt")
+    assert rel.kinds[belt] == "ring" and [d.part for d in rel.deformations] == ["06_belt"]
+    assert "deform" in dict(rel.timings)
+    assert not rel.insertion[belt].any() and not rel.insertion[:, belt].any()
+    others = np.arange(rel.n) != belt
+    keep = np.ix_(others, others)
+    for name in ("contact", "C", "insertion", "insertion_axis"):
+        assert (getattr(rel, name)[keep] == getattr(rigid, name)[keep]).all(), name
+    assert (rel.free[:, others][:, :, others] == rigid.free[:, others][:, :, others]).all()
+    assert (rel.contact[belt] == rigid.contact[belt]).all()  # contacts of the assembled pose
