@@ -21,9 +21,9 @@ import time
 import numpy as np
 
 from asgen.planning.fitness import evaluate, reference_point
-from asgen.planning.nsga import hypervolume, nondominated, run_nsga
+from asgen.planning.nsga import hypervolume, run_nsga
 from asgen.planning.values import PlanOptions
-from asgen.synth.relations import random_relations
+from asgen.synth.relations import benchmark_instances, random_relations
 
 PAPER_HOURS = {
     1: "0.336 +- 0.036 h",
@@ -128,27 +128,43 @@ def main() -> None:
     if args.quick:
         return
     print()
-    print("GA share of the exact hypervolume (seed 0, 10 runs, 100 generations)")
-    for n in range(10, 15):
-        rel = random_relations(n, np.random.default_rng(n))
-        t = time.perf_counter()
+    print("GA share of the exact hypervolume: the paper's GA and asgen's two extensions")
+    print("(population n, 100 generations, 10 runs, seeds 0..9; reference fitness.reference_point)")
+    variants = {
+        "paper GA": PlanOptions(best_directions=False, initial_samples=0),
+        "+best_directions": PlanOptions(initial_samples=0),
+        "+initial_samples (default)": PlanOptions(),
+    }
+    instances = [(f"benchmark_instances n={rel.n}", rel) for rel in benchmark_instances()]
+    try:
+        instances.append(("WRS belt drive (bundled, 16 parts)", belt_drive_relations()))
+    except Exception as exc:  # the geometry stages are someone else's; skip when unavailable
+        print(f"  (belt drive skipped: {exc})")
+    print(f"{'instance':36} {'exact pts':>9} " + " ".join(f"{name:>26}" for name in variants))
+    for label, rel in instances:
         ef = exact_front(rel)
-        t_exact = time.perf_counter() - t
-        points = []
-        t = time.perf_counter()
-        for run in range(10):
-            result = run_nsga(rel, PlanOptions(), run)
-            ev = result.evaluation
-            points.append(ev.points[ev.feasible])
-        t_ga = time.perf_counter() - t
-        pts = np.concatenate(points)
-        pts = pts[nondominated(pts)]
         ref = reference_point(rel)
-        ratio = hypervolume(pts, ref) / hypervolume(ef.points, ref)
-        print(
-            f"{n:>5} parts: exact {len(ef.points)} points in {t_exact:.2f} s, GA {t_ga:.2f} s,"
-            f" ratio {ratio:.4f}"
-        )
+        row = []
+        for options in variants.values():
+            t = time.perf_counter()
+            pts = np.concatenate(
+                [
+                    (ev := run_nsga(rel, options, run).evaluation).points[ev.feasible]
+                    for run in range(options.runs)
+                ]
+            )
+            ratio = hypervolume(pts, ref) / hypervolume(ef.points, ref)
+            row.append(f"{ratio:.3f} ({time.perf_counter() - t:.1f} s)")
+        print(f"{label:36} {len(ef.points):>9} " + " ".join(f"{cell:>26}" for cell in row))
+
+
+def belt_drive_relations():
+    from importlib.resources import files
+
+    from asgen.model.load import load_assembly
+    from asgen.relations.compute import compute_relations
+
+    return compute_relations(load_assembly(files("asgen") / "data" / "wrs2020_belt_drive"))
 
 
 if __name__ == "__main__":

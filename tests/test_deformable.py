@@ -150,34 +150,44 @@ def o_ring(centreline: float, tube: float) -> trimesh.Trimesh:
     return torus_ring([0, 0, 10], [0, 0, 1], centreline, tube, arc_samples=192, section_samples=16)
 
 
-def test_o_ring_on_a_shaft_expands_to_leave() -> None:
-    # groove bottom r = 4.2 (z 9.2..10.8), shaft r = 5; ring section r = 0.8 round r = 5.0:
-    # its inner radius s * 4.2 passes the shaft at s = 5 / 4.2 = 1.190 (less the erosions).
-    shaft = shaft_with_groove(5.0, 4.2, 9.2, 10.8)
-    ring = o_ring(5.0 * np.cos(np.pi / 192) + 1e-4, 0.8)
+@pytest.mark.parametrize("groove", [4.0, 4.2, 4.4])
+def test_o_ring_on_a_shaft_expands_to_leave(groove: float) -> None:
+    # shaft r = 5 with a groove (bottom r = groove, z 9.2..10.8) holding a ring of section
+    # r = 0.8 whose inner radius is the groove's: scaled by s its inner radius s * groove
+    # passes the shaft when s * groove >= 5 - 2 e (both parts are eroded by e, the
+    # penetration tolerance), so s* = (5 - 2 e) / groove: 1.25, 1.19, 1.136 less a little.
+    shaft = shaft_with_groove(5.0, groove, 9.2, 10.8)
+    ring = o_ring((groove + 0.8) * np.cos(np.pi / 192) + 1e-4, 0.8)
     unit = Assembly((Part("shaft", shaft), Part("o_ring", ring, kind="ring", kind_source="name")))
     rigid = compute_relations(as_rigid(unit))
     assert free_of(rigid, "o_ring", "shaft") == ALL_BLOCKED
     rel = compute_relations(unit)
     info = deformation(rel, "o_ring")
-    assert info.factor is not None and 1.17 <= info.factor <= 1.1905 + 0.0025
+    expected = (5.0 - 2 * rel.penetration_tolerance) / groove
+    assert info.factor is not None
+    assert expected - 0.004 <= info.factor <= expected + RingSearchOptions().resolution + 0.004
     assert info.freed == ("+z", "-z")
     assert free_of(rel, "o_ring", "shaft") == ALONG_Z
     assert not rel.insertion.any()
 
 
-def test_o_ring_in_a_bore_contracts_to_leave() -> None:
-    # groove bottom r = 5.8 (z 9.2..10.8), bore r = 5; ring section r = 0.8 round r = 5.0:
-    # its outer radius s * 5.8 passes the bore at s = 5 / 5.8 = 0.862 (plus the erosions).
-    sleeve = sleeve_with_groove(5.0, 5.8, 9.2, 10.8)
-    ring = o_ring(5.0, 0.8)
+@pytest.mark.parametrize("groove", [5.6, 5.8, 6.2])
+def test_o_ring_in_a_bore_contracts_to_leave(groove: float) -> None:
+    # bore r = 5 with a groove (bottom r = groove, z 9.2..10.8) holding a ring of section
+    # r = 0.8 whose outer radius is the groove's: scaled by s its outer radius s * groove
+    # passes the bore when s * groove <= 5 + 2 e, so s* = (5 + 2 e) / groove: 0.893, 0.862,
+    # 0.806 plus a little; the search comes down to within its resolution of it.
+    sleeve = sleeve_with_groove(5.0, groove, 9.2, 10.8)
+    ring = o_ring(groove - 0.8, 0.8)
     unit = Assembly((Part("sleeve", sleeve), Part("o_ring", ring, kind="ring", kind_source="file")))
     rigid = compute_relations(as_rigid(unit))
     assert free_of(rigid, "o_ring", "sleeve") == ALL_BLOCKED
     rel = compute_relations(unit)
     info = deformation(rel, "o_ring")
     assert info.kind_source == "file"
-    assert info.factor is not None and 0.862 - 0.0025 <= info.factor <= 0.885
+    expected = (5.0 + 2 * rel.penetration_tolerance) / groove
+    assert info.factor is not None
+    assert expected - RingSearchOptions().resolution - 0.004 <= info.factor <= expected + 0.004
     assert info.freed == ("+z", "-z")
     assert free_of(rel, "o_ring", "sleeve") == ALONG_Z
 
@@ -418,3 +428,11 @@ def test_a_support_the_band_rests_on_does_not_stop_the_stretch(band_unit: Assemb
     # against the support, the band keeps its assembled shape: it can be lifted off it
     assert free_of(rel, "rubber_band", "support") == [True, True, True, True, True, False]
     assert rel.C[b, s] == 12 - 7  # resting on a face: +-x +-y +z and the rotation about z free
+
+
+def test_trials_reuse_the_ring_scene() -> None:
+    from asgen.relations import deformable
+
+    # scaled_geometry maps rays into the unscaled scene; it can only while RayScene's public
+    # interface is first_hit alone (else it builds a new scene, correct but slower)
+    assert deformable._scene_is_mappable()

@@ -189,14 +189,25 @@ def order_terms(relations: Relations, orders: npt.ArrayLike) -> OrderTerms:
         | (relations.contact.astype(np.uint16) << 6)
         | (relations.C.astype(np.uint16) << 7)
     ).reshape(n * n)
-    g = np.take(table, o[:, :, None] * n + o[:, None, :])  # (p, n, n): pair (order[k], order[j])
-    # only pairs with j < k count; the others read as all directions free, no contact, C = 0
-    g = np.where(np.tri(n, n, -1, dtype=bool), g, np.uint16(63))
-    allowed = (np.bitwise_and.reduce(g, axis=2) & 63).astype(np.uint8)
-    touch = (np.bitwise_or.reduce(g, axis=2) & 64) != 0
+    earlier = np.tri(n, n, -1, dtype=bool)
+    p = len(o)
+    allowed = np.empty((p, n), np.uint8)
+    touch = np.empty((p, n), bool)
+    cstd = np.empty((p, n), np.int64)
+    rows = max(1, _CHUNK // max(n * n, 1))  # bound the (rows, n, n) temporaries
+    for at in range(0, p, rows):
+        part = o[at : at + rows]
+        g = np.take(table, part[:, :, None] * n + part[:, None, :])  # (order[k], order[j])
+        # only pairs with j < k count; the others read as all free, no contact, C = 0
+        g = np.where(earlier, g, np.uint16(63))
+        allowed[at : at + rows] = np.bitwise_and.reduce(g, axis=2) & 63
+        touch[at : at + rows] = (np.bitwise_or.reduce(g, axis=2) & 64) != 0
+        cstd[at : at + rows] = (g >> 7).sum(axis=2, dtype=np.int64)
     touch[:, :1] = True
-    cstd = (g >> 7).sum(axis=2, dtype=np.int64)
     return OrderTerms(allowed=allowed, touch=touch, cstd=cstd)
+
+
+_CHUNK = 1 << 22  # step pairs gathered at once by order_terms (about 50 MB of temporaries)
 
 
 def evaluate_terms(

@@ -5,7 +5,9 @@ crowding distance and the hypervolume; the loop (interference-guided start, bina
 tournament, one operator per offspring, duplicate removal, rank-and-crowding survival) is
 written here over plain arrays, because driving pymoo's whole ``Algorithm`` with its
 ``Population`` objects and its pairwise duplicate elimination costs more than the search
-itself at these sizes (measured in ``benchmarks/bench_planning.py``).
+itself at these sizes (measured in ``benchmarks/bench_planning.py``: one 33-part run of
+100 generations, 0.35-0.5 s through ``pymoo.optimize.minimize`` with the same evaluation,
+0.15-0.2 s here with duplicate removal and a 2000-chromosome start).
 
 References
 ----------
@@ -194,12 +196,20 @@ def run_nsga(
 ) -> RunResult:
     """Run NSGA-II once from ``np.random.default_rng(seed)``.
 
+    Start: ``max(options.initial_samples, population)`` interference-guided chromosomes,
+    reduced to the population by rank-and-crowding survival. Each generation: ``population``
+    offspring, parents by binary tournament (rank, then crowding), each from exactly one
+    operator; with ``options.best_directions`` every chromosome gets the fewest-change
+    directions of its order before it is evaluated; parents and offspring together, distinct
+    chromosomes first, are cut back to the population by rank and crowding.
+
     Parameters
     ----------
     relations : Relations
         The model.
     options : PlanOptions
-        Population, generations, operator rates and the connected rule are read.
+        Population, generations, initial samples, operator rates, best directions and the
+        connected rule are read (``runs`` and ``seed`` are the caller's: see ``plan``).
     seed : int
         Seed of this run's generator.
     progress : callable or None
@@ -218,16 +228,26 @@ def run_nsga(
     n = relations.n
     p = options.population_for(n)
     connected = options.connected
-    orders, dirs = initial_population(relations, p, rng, connected)
+    samples = max(options.initial_samples, p)
+    orders, dirs = initial_population(relations, samples, rng, connected)
+    terms = order_terms(relations, orders)
     if options.best_directions:
-        dirs = fewest_changes(relations, orders, dirs)
-    ev = evaluate(relations, orders, dirs, connected)
-    points = ev.points
-    rank, crowding = rank_and_crowding(points)
+        dirs = fewest_changes(relations, orders, dirs, terms.allowed)
+    ev = evaluate_terms(relations, terms, orders, dirs, connected)
+    points, is_feasible = ev.points, ev.feasible
+    if samples > p:  # start from the best p of the wider sample
+        keep, rank, crowding = survive(points, _unique_rows(orders * 6 + dirs), p, rng)
+        orders, dirs, points, is_feasible = (
+            orders[keep],
+            dirs[keep],
+            points[keep],
+            is_feasible[keep],
+        )
+    else:
+        rank, crowding = rank_and_crowding(points)
     g = options.generations
     mean = np.empty((g + 1, 2))
     feasible = np.empty(g + 1, np.int64)
-    is_feasible = ev.feasible
     mean[0], feasible[0] = points.mean(axis=0), is_feasible.sum()
     for gen in range(1, g + 1):
         first = tournament(rank, crowding, p, rng)

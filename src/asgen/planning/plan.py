@@ -79,8 +79,8 @@ def plan(
 
     First checks that a feasible sequence exists at all (else raises, naming the parts
     that lock each other), then runs NSGA-II ``options.runs`` times (seeds ``seed, seed + 1,
-    ...``) and keeps the non-dominated feasible plans of all final populations. For models of
-    at most ``options.exact_max_parts`` parts the exact front is computed too: its plans are
+    ...``) and keeps the non-dominated feasible plans of all final populations. When the
+    exact front is affordable (``options.exact_max_parts``) it is computed too: its plans are
     merged in (where the GA has no plan with the same fitness values) and the GA's share of
     its hypervolume is reported. Last, the neighbourhood of the best plan is checked.
 
@@ -123,7 +123,7 @@ def plan(
     Kiyokawa et al., "Optimization using MOGA" and Case Study 2.
     """
     # The other helper's modules: imported here so this module loads without them.
-    from asgen.planning.exact import EXACT_MAX_PARTS, exact_front
+    from asgen.planning.exact import exact_front, exact_is_affordable
     from asgen.planning.locks import ensure_feasible, find_sequence
     from asgen.planning.neighbourhood import check_neighbourhood
 
@@ -169,9 +169,12 @@ def plan(
 
     plans = ga_plans
     exact = None
-    bound = EXACT_MAX_PARTS if options.exact_max_parts is None else options.exact_max_parts
-    if n <= bound:
-        t = time.perf_counter()
+    t = time.perf_counter()
+    if options.exact_max_parts is None:
+        use_exact = exact_is_affordable(relations, connected)
+    else:
+        use_exact = n <= options.exact_max_parts
+    if use_exact:
         report("exact", 0, 1)
         ef = exact_front(relations, connected)
         reference = reference_point(relations)

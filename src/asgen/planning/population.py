@@ -59,26 +59,30 @@ def initial_population(
         raise PlanError(f"population size must be at least 1, got {p}")
     n = relations.n
     rows = np.arange(p)
-    # free_out[d, i, j] = free[opposite(d), i, j]: part i assembled along d can be taken
-    # back out past part j.
-    free_out = relations.free[np.arange(6) ^ 1]
-    ok = np.ones((p, 6, n), bool)  # ok[b, d, i]: d is free for part i against all placed
+    # out_bits[i, j]: bit d set when part i, assembled along d, could be taken back out past
+    # part j (free[opposite(d), i, j]); ok[b, i]: the directions free for i against all placed
+    weights = (1 << np.arange(6)).astype(np.uint8)
+    out_bits = np.tensordot(weights, relations.free[np.arange(6) ^ 1].astype(np.uint8), axes=1)
+    out_bits = out_bits.astype(np.uint8)
+    ok = np.full((p, n), 63, np.uint8)
     placed = np.zeros((p, n), bool)
     touch = np.zeros((p, n), bool)
     orders = np.empty((p, n), np.int64)
     dirs = np.empty((p, n), np.int64)
+    bit = (1 << np.arange(6)).astype(np.uint8)
     for k in range(n):
-        candidate = ok.any(axis=1) & ~placed
+        candidate = (ok != 0) & ~placed
         if connected and k > 0:
             candidate &= touch
         has = np.asarray(candidate.any(axis=1), dtype=bool)
         allowed = np.where(has[:, None], candidate, ~placed)
         part = np.where(allowed, rng.random((p, n)), -1.0).argmax(axis=1)
-        dir_allowed = np.where(has[:, None], ok[rows, :, part], True)
+        free_dirs = np.where(has, ok[rows, part], 63).astype(np.uint8)
+        dir_allowed = (free_dirs[:, None] & bit[None, :]) != 0
         direction = np.where(dir_allowed, rng.random((p, 6)), -1.0).argmax(axis=1)
         orders[:, k] = part
         dirs[:, k] = direction
         placed[rows, part] = True
-        ok &= free_out[:, :, part].transpose(2, 0, 1)
+        ok &= out_bits[:, part].T
         touch |= relations.contact[part]
     return orders, dirs

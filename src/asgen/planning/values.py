@@ -43,13 +43,20 @@ class PlanOptions:
         for a fixed order, written back into the chromosome). asgen's extension: the GA then
         searches orders and never loses Fitness 1 to a needless direction change. False
         evaluates the direction genes as the operators left them (the paper's GA).
+    initial_samples : int
+        The initial population of each run is the ``population`` best, by rank and
+        crowding, of this many interference-guided chromosomes (at least ``population``).
+        asgen's extension: a wider start finds the far ends of the front that a start of
+        ``population`` chromosomes misses (measured in ``benchmarks/bench_planning.py``);
+        0 gives the paper's start.
     crossover_rate, mutation_rate, cut_paste_rate, break_join_rate : float
         Probability that an offspring comes from each operator (the paper: 0.2, 0.1, 0.35,
         0.35). Non-negative, summing to 1.
     exact_max_parts : int or None
         Compute the exact Pareto front (dynamic programming) when ``n`` is at most this,
         merge it into the result and report the GA's share of its hypervolume. None means
-        the measured bound ``asgen.planning.exact.EXACT_MAX_PARTS``; 0 switches it off.
+        automatic: ``asgen.planning.exact.exact_is_affordable`` (at most ``EXACT_MAX_PARTS``
+        parts, or few enough feasible sub-assemblies); 0 switches it off.
     neighbourhood : bool
         Run the neighbourhood check (every single-part move) of the best plan.
 
@@ -76,6 +83,7 @@ class PlanOptions:
     seed: int = 0
     connected: bool = True
     best_directions: bool = True
+    initial_samples: int = 2000
     crossover_rate: float = 0.2
     mutation_rate: float = 0.1
     cut_paste_rate: float = 0.35
@@ -88,7 +96,8 @@ class PlanOptions:
             not isinstance(self.population, int) or self.population < 4
         ):
             raise PlanError(f"population must be None or an integer >= 4, got {self.population!r}")
-        for name, low in (("generations", 0), ("runs", 1), ("exact_max_parts", 0)):
+        checks = (("generations", 0), ("runs", 1), ("exact_max_parts", 0), ("initial_samples", 0))
+        for name, low in checks:
             value = getattr(self, name)
             if value is None and name == "exact_max_parts":
                 continue

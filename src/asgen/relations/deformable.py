@@ -267,6 +267,11 @@ class _MappedScene(RayScene):
         )
 
 
+def _scene_is_mappable() -> bool:
+    """Whether ``RayScene``'s public interface is still only ``first_hit`` (what is mapped)."""
+    return {name for name in dir(RayScene) if not name.startswith("_")} == {"first_hit"}
+
+
 def scaled_geometry(base: PartGeometry, plane: RingPlane, factor: float) -> PartGeometry:
     """Derive the prepared geometry of a ring scaled by ``factor`` from the unscaled one.
 
@@ -287,7 +292,9 @@ def scaled_geometry(base: PartGeometry, plane: RingPlane, factor: float) -> Part
     return dataclasses.replace(
         base,
         mesh=mesh,
-        scene=_MappedScene(base.scene, plane.centre, inverse),
+        scene=_MappedScene(base.scene, plane.centre, inverse)
+        if _scene_is_mappable()
+        else RayScene(vertices, faces),
         face_normals=normals,
         bounds=np.array([vertices.min(axis=0), vertices.max(axis=0)]),
         offset_dirs=base.offset_dirs @ linear,
@@ -346,7 +353,6 @@ class _Trial:
     passed: bool
     cut: bool  # the scaled ring cuts deeper into a part it touches: stop on this side
     geometry: PartGeometry
-    failing: int  # the touching part that blocked it, -1 if none
 
 
 def deform_rings(
@@ -451,8 +457,10 @@ def _deform_ring(
                 break
         return out
 
+    angle = float(np.degrees(np.arcsin(tol.sin_angle)))
+
     def contact(geometry: PartGeometry, j: int) -> ContactPatch | None:
-        return find_contact_prepared(geometry, parts[j], tol.contact, tol.overlap_limit)
+        return find_contact_prepared(geometry, parts[j], tol.contact, tol.overlap_limit, angle)
 
     # The parts that cage the ring: touching and blocking it in all six directions. Parts it
     # can already leave (a support its lower run rests on) keep the assembled relations and
@@ -469,12 +477,12 @@ def _deform_ring(
             if not flags(geometry, j, 0.0, stop_at_free=True).any():
                 blocking_first.remove(j)
                 blocking_first.insert(0, j)
-                return _Trial(factor, False, False, geometry, j)
+                return _Trial(factor, False, False, geometry)
         for j in caging if check_cut else ():
             patch = contact(geometry, j)
             if patch is not None and patch.depth > depth[j] + tol.penetration:
-                return _Trial(factor, False, True, geometry, j)
-        return _Trial(factor, True, False, geometry, -1)
+                return _Trial(factor, False, True, geometry)
+        return _Trial(factor, True, False, geometry)
 
     if not caging:
         note = "can leave every part it touches as it is; left as it is"

@@ -1,0 +1,136 @@
+"""End to end: CAD model -> relations -> plans -> ``asgen check``, on real and generated models."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from asgen.model import Assembly, load_assembly
+from asgen.planning.check import check_sequence
+from asgen.planning.fitness import evaluate
+from asgen.planning.plan import plan
+from asgen.planning.values import PlanOptions
+from asgen.relations import Relations, compute_relations
+from asgen.synth.drive_units import build_drive_unit, sample_drive_unit_spec
+from conftest import real_model
+
+
+def asgen(*args: str | Path, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "asgen", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=600,
+    )
+
+
+def assert_every_plan_feasible(rel: Relations, orders: np.ndarray, dirs: np.ndarray) -> None:
+    """Feasible by the vectorised fitness and, step by step, by the sequence check."""
+    assert evaluate(rel, orders, dirs).feasible.all()
+    for order, direction in zip(orders, dirs, strict=True):
+        report = check_sequence(rel, order, direction)
+        assert all(not s.blocked_by and s.connected for s in report.steps)
+
+
+@pytest.fixture(scope="module")
+def demo_run(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> tuple[Path, subprocess.CompletedProcess[str]]:
+    """``asgen demo`` as the README runs it: the bundled belt drive, paper defaults."""
+    cwd = tmp_path_factory.mktemp("demo")
+    result = asgen("demo", cwd=cwd)
+    return cwd / "asgen-demo", result
+
+
+def test_demo_plans_the_belt_drive_with_the_belt_as_a_ring(
+    demo_run: tuple[Path, subprocess.CompletedProcess[str]],
+) -> None:
+    out, result = demo_run
+    assert result.returncode == 0, result.stderr
+    plan_file = json.loads((out / "plan.json").read_text())
+    relations = json.loads((out / "relations.json").read_text())
+    assert plan_file["format"] == "asgen.plan/1" and relations["format"] == "asgen.relations/1"
+    kinds = {p["name"]: p["kind"] for p in plan_file["model"]["parts"]}
+    assert kinds["06_belt"] == "ring" and kinds["07_bearing"] == "rigid"
+    (belt,) = relations["deformations"]
+    assert belt["part"] == "06_belt" and belt["kind_source"] == "name"
+    assert belt["factor"] is not None and belt["factor"] > 1  # stretched over the flanges
+    assert belt["freed"], "the adopted factor frees at least one motion"
+    assert not any("06_belt" in (i["part"], i["into"]) for i in relations["insertions"])
+    assert all(p["feasible"] for p in plan_file["plans"])
+    assert "06_belt" in result.stdout and "hypervolume" in result.stdout
+
+
+def test_every_demo_plan_passes_asgen_check(
+    demo_run: tuple[Path, subprocess.CompletedProcess[str]],
+) -> None:
+    out, result = demo_run
+    assert result.returncode == 0, result.stderr
+    checked = asgen("check", out / "relations.json", out / "plan.json", cwd=out)
+    assert checked.returncode == 0, checked.stdout
+    assert "INFEASIBLE" not in checked.stdout
+    # Checked against the CAD model itself (relations recomputed from the meshes) too.
+    model = Path(__file__).resolve().parents[1] / "src" / "asgen" / "data" / "wrs2020_belt_drive"
+    from_model = asgen("check", model, out / "plan.json", cwd=out)
+    assert from_model.returncode == 0, from_model.stdout
+    assert from_model.stdout.count("feasible:") == len(
+        json.loads((out / "plan.json").read_text())["plans"]
+    )
+
+
+def test_rigid_steps_of_belt_drive_plans_pass_with_the_belt_left_out() -> None:
+    """The belt's relations come from its stretched shape; the rigid parts' from their own.
+
+    Leave the belt out of every plan: what remains is a sequence of rigid parts only, which
+    must pass the rigid model's check (the belt never made a rigid step feasible).
+    """
+    assembly = load_assembly(real_model("wrs2020_belt_drive"))
+    rel = compute_relations(assembly)
+    front = plan(rel, PlanOptions(runs=4, generations=60))
+    rigid = Assembly(tuple(p for p in assembly.parts if p.kind == "rigid"), source=assembly.source)
+    rigid_rel = compute_relations(rigid)
+    remap = np.array([rigid_rel.names.index(n) if n in rigid_rel.names else -1 for n in rel.names])
+    for p in front.plans:
+        keep = remap[p.order] >= 0
+        order, dirs = remap[p.order][keep], p.dirs[keep]
+        report = check_sequence(rigid_rel, order, dirs, connected=False)
+        assert all(not s.blocked_by for s in report.steps), [
+            (rigid_rel.names[s.part], s.blocked_by) for s in report.steps if s.blocked_by
+        ]
+
+
+def test_wrs2019_surprise_plans_are_feasible_and_pass_check(tmp_path: Path) -> None:
+    model = real_model("wrs2019_surprise")
+    result = asgen("plan", model, "-o", tmp_path / "out", cwd=tmp_path)
+    assert result.returncode == 0, result.stdout + result.stderr
+    checked = asgen("check", model, tmp_path / "out" / "plan.json", cwd=tmp_path)
+    assert checked.returncode == 0, checked.stdout
+    plan_file = json.loads((tmp_path / "out" / "plan.json").read_text())
+    assert plan_file["plans"] and all(p["feasible"] for p in plan_file["plans"])
+    assert checked.stdout.count("feasible:") == len(plan_file["plans"])
+
+
+@pytest.mark.parametrize("ring", ["rubber_band", "belt", "chain", None])
+def test_generated_drive_units_plan_with_fully_feasible_fronts(ring: str | None) -> None:
+    """The paper's Case Study 3 claim, on generated variants of models #2, #6/#7, #8 and #3."""
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        spec = sample_drive_unit_spec(ring, rng, wires=2 if ring is None else 0)  # type: ignore[arg-type]
+        assembly = build_drive_unit(spec)
+        rel = compute_relations(assembly)
+        deformable = [d for d in rel.deformations if d.kind == "ring"]
+        if ring is not None:
+            assert len(deformable) == 1 and deformable[0].factor is not None, rel.deformations
+        front = plan(rel, PlanOptions(runs=3, generations=40, seed=seed))
+        orders = np.array([p.order for p in front.plans])
+        dirs = np.array([p.dirs for p in front.plans])
+        assert_every_plan_feasible(rel, orders, dirs)
+        final = [int(h.feasible[-1]) for h in front.history]
+        assert sum(final) > 0
