@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -16,6 +18,7 @@ from asgen.planning.nsga import (
     survive,
 )
 from asgen.planning.plan import plan
+from asgen.planning.population import initial_population
 from asgen.planning.values import PlanOptions, best_index
 from asgen.relations.values import Relations
 from asgen.synth.relations import benchmark_instances, lock_parts, random_relations
@@ -55,9 +58,18 @@ def test_survival_prefers_rank_then_unique():
     assert keep.tolist() == [1, 3, 4, 0, 2]
 
 
+def test_survival_prefers_plans_from_above_among_equals():
+    points = np.array([[3, 3], [3, 3], [3, 3], [1, 1]], float)
+    unique = np.ones(4, bool)
+    for seed in range(5):  # whatever the random tie-break draws
+        keep, _, _ = survive(points, unique, 2, np.random.default_rng(seed), prefer=[0, 4, 2, 9])
+        assert keep.tolist() == [1, 2]
+
+
 def test_best_index_tie_break():
     assert best_index([[10, 5], [5, 10], [7, 8]]) == 1  # 15 = 15: higher constraint wins
     assert best_index([[5, 10], [5, 10]]) == 0
+    assert best_index([[5, 10], [5, 10], [6, 8]], down=[2, 5, 9]) == 1
 
 
 @pytest.fixture(scope="module")
@@ -117,6 +129,21 @@ def test_plan_front_is_feasible_pareto_and_reproducible(product):
     assert front.neighbourhood is not None
 
 
+def test_one_plan_per_point_unless_alternatives(product):
+    options = PlanOptions(runs=3, generations=30, exact_max_parts=0, neighbourhood=False)
+    front = plan(product, options)
+    every = plan(product, replace(options, alternatives=True))
+    points = [p.fitness for p in front.plans]
+    assert len(set(points)) == len(points)
+    assert set(points) == {p.fitness for p in every.plans}
+    assert len(every.plans) >= len(front.plans)
+    assert_valid_front(every, product)
+    # the representative of each point comes down from above at least as often as any other
+    for kept in front.plans:
+        others = [p for p in every.plans if p.fitness == kept.fitness]
+        assert (kept.dirs == 5).sum() == max((p.dirs == 5).sum() for p in others)
+
+
 def test_plan_paper_rule(product):
     front = plan(product, PlanOptions(runs=2, generations=20, connected=False, neighbourhood=False))
     assert_valid_front(front, product, connected=False)
@@ -173,3 +200,48 @@ def test_ga_reaches_the_exact_hypervolume():
         reference = reference_point(rel)
         ratio = hypervolume(ga, reference) / hypervolume(exact.points, reference)
         assert ratio >= 0.99, (rel.n, ratio)
+
+
+def trap_product(traps: int) -> Relations:
+    """``traps`` copies of base, peg (in a blind hole of the base), cap (on the base, over the
+    hole): a copy dead-ends when its peg comes after both its base and its cap. The bases
+    touch in a row, so the whole is connected."""
+    n = 3 * traps
+    free = np.ones((6, n, n), bool)
+    C = np.zeros((n, n), int)
+
+    def block(d, i, j):
+        free[d, i, j] = False
+        free[d ^ 1, j, i] = False
+
+    for t in range(traps):
+        base, peg, cap = 3 * t, 3 * t + 1, 3 * t + 2
+        for d in (0, 1, 2, 3, 5):
+            block(d, peg, base)
+        block(5, cap, base)
+        block(4, peg, cap)
+        C[base, peg] = C[peg, base] = 10
+        C[base, cap] = C[cap, base] = 5
+        C[peg, cap] = C[cap, peg] = 4
+        if t:
+            C[base, base - 3] = C[base - 3, base] = 2
+    names = [f"{kind}{t}" for t in range(traps) for kind in ("base", "peg", "cap")]
+    return Relations.from_matrices(names, free, C=C)
+
+
+def test_plan_falls_back_to_the_witness_when_the_ga_finds_nothing():
+    rel = trap_product(5)
+    options = PlanOptions(
+        population=4,
+        generations=0,
+        runs=1,
+        initial_samples=0,
+        exact_max_parts=0,
+        neighbourhood=False,
+        seed=0,
+    )
+    orders, dirs = initial_population(rel, 4, np.random.default_rng(0))
+    assert not evaluate(rel, orders, dirs).feasible.any()  # the GA alone has nothing
+    front = plan(rel, options)
+    assert [p.source for p in front.plans] == ["witness"]
+    assert_valid_front(front, rel)

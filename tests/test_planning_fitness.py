@@ -199,17 +199,17 @@ def test_fewest_changes_is_optimal_for_each_order():
     assert checked > 200
 
 
-def test_fewest_changes_keeps_the_first_gene_of_a_run_when_it_can(peg_model):
+def test_fewest_changes_prefers_from_above_then_the_first_gene(peg_model):
     # Bottom-up, the peg can leave its blind hole only along +z, so it must arrive along -z,
-    # and -z is free for the other three: one run, all -z, whatever the first gene (-z is
-    # kept; +x is not free for the peg, and -z is then the lowest index free for all four).
-    best = fewest_changes(peg_model, [[0, 1, 2, 3]] * 2, [[5, 0, 0, 0], [0, 0, 0, 0]])
+    # and -z is free for the other three: one run, all from above, whatever the genes.
+    best = fewest_changes(peg_model, [[0, 1, 2, 3]] * 2, [[5, 0, 0, 0], [0, 2, 1, 3]])
     assert best.tolist() == [[5, 5, 5, 5], [5, 5, 5, 5]]
     # Cover first, then base, peg, nut: the base cannot arrive along -z (it would leave
-    # along +z into the cover), the peg only along -z: two runs; the first keeps its first
-    # gene +z, the second (peg, nut) cannot and takes -z, the only direction free for both.
-    best = fewest_changes(peg_model, [[2, 0, 1, 3]], [[4, 4, 4, 4]])
-    assert best.tolist() == [[4, 4, 5, 5]]
+    # along +z into the cover), the peg only along -z: two runs. The first (cover, base)
+    # cannot come from above and keeps its first gene where free for both (+z, or +y), else
+    # takes the lowest index free for both (+x); the second run comes from above.
+    best = fewest_changes(peg_model, [[2, 0, 1, 3]] * 3, [[4, 4, 4, 4], [2, 0, 0, 0], [5, 5, 5, 5]])
+    assert best.tolist() == [[4, 4, 5, 5], [2, 2, 5, 5], [0, 0, 5, 5]]
 
 
 def test_initial_population_is_guided_by_interference():
@@ -225,8 +225,9 @@ def test_initial_population_is_guided_by_interference():
         block(free, d, 1, 0)
     block(free, Z_NEG, 2, 0)
     block(free, Z_POS, 1, 2)
-    rel = Relations.from_matrices(["base", "peg", "cap"], free,
-                                  C=[[0, 10, 5], [10, 0, 4], [5, 4, 0]])
+    rel = Relations.from_matrices(
+        ["base", "peg", "cap"], free, C=[[0, 10, 5], [10, 0, 4], [5, 4, 0]]
+    )
     orders, dirs = initial_population(rel, 300, np.random.default_rng(1))
     assert (np.sort(orders, axis=1) == np.arange(3)).all()
     ev = evaluate(rel, orders, dirs)

@@ -146,13 +146,14 @@ def test_shaft_through_multishell_bearings() -> None:
     assert rel.insertion.sum() == 3
 
 
-def test_interpenetrating_parts_are_warned_and_stuck() -> None:
+def test_interpenetrating_parts_are_warned_and_not_blocked_by_their_overlap() -> None:
+    """A pin through a solid plate: it may leave along its own track, never across it."""
     plate = trimesh.creation.box([60, 60, 10])
     pin = trimesh.creation.cylinder(radius=5, height=30, sections=32)  # through solid plate
     rel = compute_relations(Assembly((Part("plate", plate), Part("pin", pin))))
     check_identities(rel)
-    assert rel.contact[0, 1] and rel.C[0, 1] == 12
-    assert not rel.free[:, 1, 0].any()
+    assert rel.contact[0, 1] and rel.C[0, 1] == 8
+    assert (rel.free[:, 1, 0] == bits("+z -z", DIRECTIONS)).all()
     assert any("'plate' and 'pin' interpenetrate deeper than the overlap limit" in w
                for w in rel.warnings)  # fmt: skip
 

@@ -116,15 +116,53 @@ def test_free_matches_reference(wrs2020: tuple[Assembly, Relations]) -> None:
     assert (ours == np.array(reference["free"], bool)).all()
 
 
-def test_surprise_variant() -> None:
+@pytest.fixture(scope="module")
+def wrs2019() -> tuple[Assembly, Relations]:
     assembly = _load("wrs2019_surprise")
-    rel = compute_relations(assembly)
+    return assembly, compute_relations(assembly)
+
+
+def test_surprise_variant(wrs2019: tuple[Assembly, Relations]) -> None:
+    _, rel = wrs2019
     check_identities(rel)
     assert rel.frame.up == "+y"
     reference = json.loads((_meta("wrs2019_surprise") / "free_reference.json").read_text())
     ours = rel.free[_model_direction_permutation(rel)]
-    differ = int((ours != np.array(reference["free"], bool)).sum())
-    assert differ == 0, differ
+    theirs = np.array(reference["free"], bool)
+    # The reference (a collision check) counts the motor's shaft, drawn through solid panel
+    # material, as blocking its way out; asgen does not (test below). Only that pair differs:
+    # the motor along model +z, and the panel along model -z.
+    motor, panel = rel.index("04_motor"), rel.index("02_panel_motor")
+    assert [tuple(int(v) for v in k) for k in np.argwhere(ours != theirs)] == [
+        (4, motor, panel),
+        (5, panel, motor),
+    ]
+    assert ours[4, motor, panel] and not theirs[4, motor, panel]
+
+
+def test_surprise_motor_through_solid_panel(wrs2019: tuple[Assembly, Relations]) -> None:
+    from asgen.planning.locks import find_locked_parts
+
+    _, rel = wrs2019
+    motor, panel = rel.index("04_motor"), rel.index("02_panel_motor")
+    # The motor's output shaft (axis model z at x 35, y 36, a collar r 6 mm) passes through
+    # the panel's solid plate (z 26-31; the plate's hole is mirrored to y 50): 545 mm^3.
+    # Carved, the panel holds a bore: the motor leaves up (model +z, away from the pulley
+    # side), where its shaft follows its own bore and its body (from z 32) moves away;
+    # down, the body hits the plate top; across, the collar cuts into the plate.
+    up = int(np.argmax(rel.frame.vectors_in_model() @ [0.0, 0.0, 1.0]))
+    assert DIRECTIONS[up] == "-y"  # model +z in the assembly frame (up is model +y)
+    assert [DIRECTIONS[d] for d in np.flatnonzero(rel.free[:, motor, panel])] == ["-y"]
+    # In the bore: the four translations across the axis, the one down and the four tilts
+    # are blocked; out along the axis and the turns about it are free: C = 12 - 3 = 9.
+    assert rel.C[motor, panel] == 9
+    assert rel.insertion[motor, panel] and rel.insertion_axis[motor, panel] == 1
+    # Real depth: a panel point at the plate top lies 2.79 mm inside the motor (trimesh
+    # signed distance; the motor's own deepest point is 2.49 mm inside the panel).
+    assert rel.overlap[motor, panel] == pytest.approx(2.79, abs=0.1)
+    (warning,) = [w for w in rel.warnings if "interpenetrate" in w]
+    assert "'02_panel_motor' and '04_motor'" in warning and "545 mm^3" in warning
+    assert find_locked_parts(rel) is None
 
 
 def test_belt_as_ring_changes_only_the_belt(wrs2020: tuple[Assembly, Relations]) -> None:

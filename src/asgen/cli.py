@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     import numpy as np
 
     from asgen.planning.values import Front, PlanOptions
-    from asgen.relations import Relations
+    from asgen.relations import Deformation, Relations
 
 app = typer.Typer(
     name="asgen",
@@ -142,14 +142,7 @@ def print_relations_summary(rel: object, seconds: float) -> None:
     for depth, a, b in sorted(overlaps, reverse=True):
         table.add_row("", f"{a} / {b}: {depth:.3g} {rel.units}")
     for d in rel.deformations:
-        what = f"{d.kind} ({d.kind_source})"
-        if d.kind == "ring":
-            what += (
-                f", factor {d.factor:.3g}, frees {' '.join(d.freed)}"
-                if d.factor is not None
-                else ", no factor frees it"
-            )
-        table.add_row(f"deformable {d.part}", what)
+        table.add_row(f"deformable {d.part}", _describe_deformation(d))
     table.add_row("up axis (model)", rel.frame.up)
     table.add_row(
         "tolerances",
@@ -243,6 +236,8 @@ def _print_front(
         f"max CSTD {best.max_cstd}",
     )
     summary.add_row("front", f"{len(front.plans)} Pareto-optimal plans, all feasible")
+    for d in rel.deformations:
+        summary.add_row(f"deformable {d.part}", _describe_deformation(d))
     if final_total:
         summary.add_row(
             "feasible plans",
@@ -386,6 +381,21 @@ def _print_check(
 @app.callback()
 def _root() -> None:
     """Assembly sequences a robot can execute, from an assembled 3D CAD model."""
+
+
+def _describe_deformation(d: Deformation) -> str:
+    """One line on a deformable part: kind, where the kind came from, what was done."""
+    source = "from its name" if d.kind_source == "name" else "set in asgen.toml"
+    what = f"{d.kind} ({source})"
+    if d.kind == "ring":
+        what += (
+            f", scaled by {d.factor:.4g}, then free along {' '.join(d.freed)}"
+            if d.factor is not None
+            else f", NO scale factor frees it: {d.note}"
+        )
+    elif d.end_pieces:
+        what += f", end pieces: {'; '.join(d.end_pieces)}"
+    return what
 
 
 def main() -> None:

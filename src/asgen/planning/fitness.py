@@ -286,9 +286,10 @@ def fewest_changes(
     For a fixed order, feasibility of a step depends only on its own direction, and neither
     alpha, beta nor CSTD depend on directions, so the best directions minimise ``r``:
     greedily extend each run of steps while the directions free for all of them (the
-    intersection of their masks) stay non-empty; this is optimal. Each run takes its first
-    step's current gene when that is free for the whole run, else the lowest free index.
-    Steps with no free direction keep their gene (the order is infeasible anyway).
+    intersection of their masks) stay non-empty; this is optimal. Each run comes down from
+    above (-z) when that is free for the whole run (the easiest motion for a robot), else
+    takes its first step's current gene when that is free for the whole run, else the lowest
+    free index. Steps with no free direction keep their gene (the order is infeasible anyway).
 
     Parameters
     ----------
@@ -312,11 +313,15 @@ def fewest_changes(
     >>> free = np.ones((6, 2, 2), bool)
     >>> free[5, 1, 0] = free[4, 0, 1] = False
     >>> rel = Relations.from_matrices(["a", "b"], free)
-    >>> fewest_changes(rel, [[0, 1], [0, 1]], [[5, 2], [4, 2]]).tolist()
-    [[5, 5], [0, 0]]
+    >>> fewest_changes(rel, [[0, 1]], [[2, 2]]).tolist()  # one run, free from above
+    [[5, 5]]
+    >>> free[4, 1, 0] = free[5, 0, 1] = False  # now b cannot leave upwards either
+    >>> rel = Relations.from_matrices(["a", "b"], free)
+    >>> fewest_changes(rel, [[0, 1], [0, 1]], [[2, 0], [4, 0]]).tolist()
+    [[2, 2], [0, 0]]
 
-    One run: the first gene (-z) where it is free for b too; else the lowest free index,
-    as b cannot arrive along +z.
+    Without -z (b could not leave along +z), a run keeps its first gene where that is free
+    for the whole run (+y), else takes the lowest free index (+x: b cannot arrive along +z).
     """
     o = np.atleast_2d(np.asarray(orders, dtype=np.int64))
     genes = np.atleast_2d(np.asarray(dirs, dtype=np.int64))
@@ -345,7 +350,9 @@ def fewest_changes(
     first_gene = np.take_along_axis(genes, start, axis=1)
     keep = (final >> first_gene.astype(np.uint8)) & 1 == 1
     choice = np.where(keep, first_gene, _LOWEST_BIT[final])
+    choice = np.where((final >> _DOWN) & 1 == 1, _DOWN, choice)  # from above where it can
     return np.where(final == 0, genes, choice)
 
 
+_DOWN = 5  # -z
 _LOWEST_BIT = np.array([(m & -m).bit_length() - 1 if m else 0 for m in range(256)], np.int64)

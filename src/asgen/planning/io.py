@@ -63,10 +63,13 @@ DEFINITIONS: dict[str, str] = {
     "constraint": "Fitness 2 = 12(n - 1) - H if feasible, else 0 (maximised)",
     "directions": "with options.best_directions (asgen's extension, the default) every "
     "chromosome's directions are replaced, before it is evaluated, by the directions with the "
-    "fewest changes that keep its order feasible; without it the GA evaluates the direction "
-    "genes as the operators left them (the paper's GA)",
+    "fewest changes that keep its order feasible (coming down from above, -z, where that is "
+    "free); without it the GA evaluates the direction genes as the operators left them (the "
+    "paper's GA)",
     "best": "the plan with the highest insertion + constraint; ties to the higher constraint, "
-    "then to the earlier plan",
+    "then to the plan with more steps coming down from above (-z), then to the earlier plan",
+    "plans": "the feasible plans no other found plan dominates: one per point (the one with "
+    "the most steps from above), or every distinct sequence with options.alternatives",
     "source": "ga: found by NSGA-II; exact: from the exact front (dynamic programming), added "
     "where the GA has no plan with the same fitness; witness: the feasibility "
     "search's sequence, only when the GA found none",

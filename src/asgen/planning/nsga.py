@@ -38,6 +38,7 @@ from asgen.planning.values import PlanOptions, RunHistory
 from asgen.relations.values import Relations
 
 _SORTING = NonDominatedSorting()
+_DOWN = 5  # -z: among equals, plans that come down from above are kept first
 
 
 def nondominated(points: npt.ArrayLike) -> npt.NDArray[np.int64]:
@@ -110,13 +111,17 @@ def rank_and_crowding(
 
 
 def survive(
-    points: npt.ArrayLike, unique: npt.NDArray[np.bool_], n_survive: int, rng: np.random.Generator
+    points: npt.ArrayLike,
+    unique: npt.NDArray[np.bool_],
+    n_survive: int,
+    rng: np.random.Generator,
+    prefer: npt.ArrayLike | None = None,
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
     """Rank-and-crowding survival: the ``n_survive`` rows that go on.
 
-    Unique rows go first by rank, then by crowding distance (descending, ties broken at
-    random); duplicates fill up only when there are fewer than ``n_survive`` unique rows,
-    ranked among themselves after all unique fronts.
+    Unique rows go first by rank, then by crowding distance (descending; ties go to the
+    larger ``prefer``, then at random); duplicates fill up only when there are fewer than
+    ``n_survive`` unique rows, ranked among themselves after all unique fronts.
 
     Parameters
     ----------
@@ -127,7 +132,10 @@ def survive(
     n_survive : int
         How many survive.
     rng : numpy.random.Generator
-        Breaks crowding ties.
+        Breaks the remaining ties.
+    prefer : (p,) float or None
+        Secondary preference among rows of equal rank and crowding (the planner passes the
+        number of steps that come down from above).
 
     Returns
     -------
@@ -145,7 +153,8 @@ def survive(
         rank[~unique], crowding[~unique] = rank_and_crowding(pts[~unique], n_survive)
         rank[~unique] += offset
     tie = rng.random(len(pts))
-    keep = np.lexsort((tie, -crowding, rank))[:n_survive].astype(np.int64)
+    second = np.zeros(len(pts)) if prefer is None else np.asarray(prefer, dtype=float)
+    keep = np.lexsort((tie, -second, -crowding, rank))[:n_survive].astype(np.int64)
     return keep, rank[keep], crowding[keep]
 
 
@@ -236,7 +245,8 @@ def run_nsga(
     ev = evaluate_terms(relations, terms, orders, dirs, connected)
     points, is_feasible = ev.points, ev.feasible
     if samples > p:  # start from the best p of the wider sample
-        keep, rank, crowding = survive(points, _unique_rows(orders * 6 + dirs), p, rng)
+        unique = _unique_rows(orders * 6 + dirs)
+        keep, rank, crowding = survive(points, unique, p, rng, (dirs == _DOWN).sum(axis=1))
         orders, dirs, points, is_feasible = (
             orders[keep],
             dirs[keep],
@@ -261,7 +271,8 @@ def run_nsga(
         all_dirs = np.concatenate([dirs, child_dirs])
         all_points = np.concatenate([points, child_ev.points])
         unique = _unique_rows(all_orders * 6 + all_dirs)
-        keep, rank, crowding = survive(all_points, unique, p, rng)
+        down = (all_dirs == _DOWN).sum(axis=1)
+        keep, rank, crowding = survive(all_points, unique, p, rng, down)
         orders, dirs, points = all_orders[keep], all_dirs[keep], all_points[keep]
         mean[gen] = points.mean(axis=0)
         is_feasible = np.concatenate([is_feasible, child_ev.feasible])[keep]

@@ -9,7 +9,10 @@ import numpy as np
 import numpy.typing as npt
 
 from asgen.errors import PlanError
+from asgen.planning.exact import exact_front, exact_is_affordable
 from asgen.planning.fitness import Evaluation, evaluate, reference_point
+from asgen.planning.locks import ensure_feasible, find_sequence
+from asgen.planning.neighbourhood import check_neighbourhood
 from asgen.planning.nsga import hypervolume, nondominated, run_nsga
 from asgen.planning.values import ExactInfo, Front, Plan, PlanOptions, RunHistory, best_index
 from asgen.relations.values import Relations
@@ -51,12 +54,22 @@ def plans_from_evaluation(
     ]
 
 
-def pareto_plans(plans: list[Plan]) -> tuple[Plan, ...]:
+def pareto_plans(plans: list[Plan], alternatives: bool = False) -> tuple[Plan, ...]:
     """Return the feasible, non-dominated, distinct plans in the front's canonical order.
 
-    The order is Fitness 1 descending, then Fitness 2 descending, then the chromosome
-    (``Plan.key``), so the same plans always give the same tuple. Of equal chromosomes the
-    first in ``plans`` is kept.
+    Parameters
+    ----------
+    plans : list of Plan
+        Candidates; of equal chromosomes the first is kept.
+    alternatives : bool
+        Keep every distinct sequence on the front. Without it, one plan per point: the one
+        with the most steps from above (-z), then the first in canonical order.
+
+    Returns
+    -------
+    tuple of Plan
+        Sorted by Fitness 1 descending, then Fitness 2 descending, then the chromosome
+        (``Plan.key``), so the same plans always give the same tuple.
     """
     seen: dict[tuple[int, ...], Plan] = {}
     for candidate in plans:
@@ -66,7 +79,12 @@ def pareto_plans(plans: list[Plan]) -> tuple[Plan, ...]:
     if not distinct:
         return ()
     points = np.array([c.fitness for c in distinct], dtype=float)
-    front = [distinct[k] for k in nondominated(points)]
+    front = sorted(
+        (distinct[k] for k in nondominated(points)),
+        key=lambda c: (-c.insertion, -c.constraint, -int((c.dirs == 5).sum()), c.key()),
+    )
+    if not alternatives:
+        front = [c for k, c in enumerate(front) if k == 0 or c.fitness != front[k - 1].fitness]
     return tuple(sorted(front, key=lambda c: (-c.insertion, -c.constraint, c.key())))
 
 
@@ -122,11 +140,6 @@ def plan(
     ----------
     Kiyokawa et al., "Optimization using MOGA" and Case Study 2.
     """
-    # The other helper's modules: imported here so this module loads without them.
-    from asgen.planning.exact import exact_front, exact_is_affordable
-    from asgen.planning.locks import ensure_feasible, find_sequence
-    from asgen.planning.neighbourhood import check_neighbourhood
-
     options = PlanOptions() if options is None else options
     n = relations.n
     if n == 0:
@@ -158,7 +171,7 @@ def plan(
         history.append(result.history)
         candidates.extend(plans_from_evaluation(result.orders, result.dirs, result.evaluation))
         report("ga", done + options.generations, total)
-    ga_plans = pareto_plans(candidates)
+    ga_plans = pareto_plans(candidates, options.alternatives)
     if not ga_plans:
         witness = find_sequence(relations, connected)
         if witness is None:  # ensure_feasible passed, so a sequence exists
@@ -186,7 +199,7 @@ def plan(
             for c in plans_from_evaluation(ef.orders, ef.dirs, ev, "exact")
             if c.fitness not in known
         ]
-        plans = pareto_plans(list(ga_plans) + extra)
+        plans = pareto_plans(list(ga_plans) + extra, options.alternatives)
         seconds = time.perf_counter() - t
         exact = ExactInfo(
             points=np.asarray(ef.points, float).reshape(-1, 2),
@@ -198,7 +211,7 @@ def plan(
         report("exact", 1, 1)
         timings.append(("exact", seconds))
 
-    best = best_index([c.fitness for c in plans])
+    best = best_index([c.fitness for c in plans], [int((c.dirs == 5).sum()) for c in plans])
     neighbourhood = None
     if options.neighbourhood:
         t = time.perf_counter()

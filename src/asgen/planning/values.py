@@ -59,6 +59,9 @@ class PlanOptions:
         parts, or few enough feasible sub-assemblies); 0 switches it off.
     neighbourhood : bool
         Run the neighbourhood check (every single-part move) of the best plan.
+    alternatives : bool
+        Keep every distinct sequence on the front (often several per point). By default
+        the front has one plan per point: the one with the most steps from above (-z).
 
     Examples
     --------
@@ -90,6 +93,7 @@ class PlanOptions:
     break_join_rate: float = 0.35
     exact_max_parts: int | None = None
     neighbourhood: bool = True
+    alternatives: bool = False
 
     def __post_init__(self) -> None:
         if self.population is not None and (
@@ -262,11 +266,12 @@ class Front:
     Parameters
     ----------
     plans : tuple of Plan
-        Non-dominated feasible plans, duplicates removed, sorted by Fitness 1 descending,
-        then Fitness 2 descending, then chromosome.
+        Non-dominated feasible plans, one per point unless ``options.alternatives``, sorted
+        by Fitness 1 descending, then Fitness 2 descending, then chromosome.
     best : int
         Index in ``plans`` of the plan with the highest ``insertion + constraint``; ties go
-        to the higher constraint value, then to the earlier plan.
+        to the higher constraint value, then to the plan with more steps from above (-z),
+        then to the earlier plan.
     options : PlanOptions
         The options used.
     n : int
@@ -312,22 +317,27 @@ class Front:
         return None if self.exact is None else self.exact.ratio
 
 
-def best_index(points: npt.ArrayLike) -> int:
-    """Return the row with the highest ``f1 + f2``; ties to higher ``f2``, then the first row.
+def best_index(points: npt.ArrayLike, down: npt.ArrayLike | None = None) -> int:
+    """Return the row with the highest ``f1 + f2``; ties to higher ``f2``, then more ``down``.
 
     Parameters
     ----------
     points : (k, 2) float
         ``(insertion, constraint)`` rows.
+    down : (k,) int or None
+        Steps that come down from above (-z) in each plan; remaining ties go to the first row.
 
     Examples
     --------
     >>> best_index([[10, 5], [5, 10], [12, 1]])
     1
+    >>> best_index([[5, 10], [5, 10]], down=[1, 3])
+    1
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     if len(pts) == 0:
         raise PlanError("no plans to choose the best from")
-    # lexsort: last key is primary; the stable index order breaks remaining ties
-    order = np.lexsort((np.arange(len(pts)), -pts[:, 1], -pts.sum(axis=1)))
+    more_down = np.zeros(len(pts)) if down is None else -np.asarray(down, dtype=float)
+    # lexsort: the last key is primary; the stable index order breaks remaining ties
+    order = np.lexsort((np.arange(len(pts)), more_down, -pts[:, 1], -pts.sum(axis=1)))
     return int(order[0])

@@ -9,6 +9,9 @@ Stages (their seconds go to ``Relations.timings``):
 ``contact``
     Pairs whose boxes come within the contact tolerance: contact points with their own
     facet normals, the centroid, the overlap depth (``contact.find_contact_prepared``).
+    Pairs that interpenetrate deeper than the overlap limit (a broken model) get the
+    overlap cut out of one of them (``contact.carve_overlap``); their sweeps and motions
+    are read against the cut part, so the overlap they already have never blocks them.
 ``deform``
     Only when a part is ring-shaped or string-like: rings scaled in their plane until they
     can leave each part they touch, strings cut down to their rigid end pieces before
@@ -24,14 +27,16 @@ Stages (their seconds go to ``Relations.timings``):
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
 
+from asgen.errors import RelationsError
 from asgen.model.assembly import Assembly
-from asgen.relations.contact import ContactPatch, find_contact_prepared
+from asgen.relations.contact import ContactPatch, carve_overlap, find_contact_prepared
 from asgen.relations.deformable import (
     apply_ring_overrides,
     deform_rings,
@@ -136,26 +141,25 @@ def compute_relations(
     lap("prepare")
 
     patches = find_contacts(parts, tol, lambda done, total: report("contact", done, total))
+    carved, motion_patches, carve_warnings = carve_buried(
+        parts, patches, tol, names, assembly.units, options.seed
+    )
     contact = np.zeros((n, n), bool)
     centroid = np.full((n, n, 3), np.nan)
-    overlap = np.zeros((n, n))
+    overlap = np.zeros((n, n))  # the real deepest overlap, reported
+    absorbed = np.zeros((n, n))  # the overlap the sweeps erode away
     for (i, j), patch in patches.items():
         contact[i, j] = contact[j, i] = True
-        centroid[i, j] = centroid[j, i] = patch.centroid
-        overlap[i, j] = overlap[j, i] = patch.depth
-        if patch.buried:
-            warnings.append(
-                f"parts {names[i]!r} and {names[j]!r} interpenetrate deeper than the overlap "
-                f"limit ({tol.overlap_limit:.3g} {assembly.units}) at {patch.buried} sample "
-                "points: the model looks broken there; they are read as in contact, and the "
-                "sweeps count that interpenetration as blocking"
-            )
-        if patch.depth > tol.penetration:
+        centroid[i, j] = centroid[j, i] = motion_patches[(i, j)].centroid
+        overlap[i, j] = overlap[j, i] = max(patch.depth, patch.buried_depth)
+        absorbed[i, j] = absorbed[j, i] = motion_patches[(i, j)].depth
+        if not patch.buried and patch.depth > tol.penetration:
             warnings.append(
                 f"parts {names[i]!r} and {names[j]!r} overlap by "
                 f"{patch.depth:.3g} {assembly.units} in the assembled pose; read as "
                 "touching, only penetration added by a motion counts"
             )
+    warnings += carve_warnings
     lap("contact")
 
     if deformable:
@@ -168,16 +172,18 @@ def compute_relations(
     else:
         deformations = ()
 
-    erosion = tol.penetration + overlap
-    free = free_matrix(parts, axes, erosion, lambda done, total: report("free", done, total))
+    erosion = tol.penetration + absorbed
+    free = free_matrix(
+        parts, axes, erosion, lambda done, total: report("free", done, total), carved
+    )
     lap("free")
 
     cfree = np.ones((12, n, n), bool)
     flip = np.arange(12) ^ 1
-    for k, ((i, j), patch) in enumerate(sorted(patches.items())):
+    for k, ((i, j), patch) in enumerate(sorted(motion_patches.items())):
         flags = constraint_free(patch, axes, tol.sin_angle)
-        if patch.buried and not patch.facing.any():
-            flags[:] = False  # interpenetrating, with no face contact to read: stuck
+        if patch.buried and (i, j) not in carved and not patch.facing.any():
+            flags[:] = False  # interpenetrating, not carved, no face contact to read: stuck
         cfree[:, i, j] = flags
         cfree[flip, j, i] = flags
         report("cfree", k + 1, len(patches))
@@ -188,7 +194,7 @@ def compute_relations(
 
     insertion = np.zeros((n, n), bool)
     axis = np.full((n, n), -1, np.int64)
-    for k, ((i, j), patch) in enumerate(sorted(patches.items())):
+    for k, ((i, j), patch) in enumerate(sorted(motion_patches.items())):
         found, sense = insertion_axis(patch, cfree[:, i, j], free[:, i, j], axes, tol.sin_angle)
         if sense > 0:
             insertion[i, j], axis[i, j] = True, found
@@ -257,6 +263,93 @@ def find_contacts(
         if progress is not None:
             progress(k + 1, len(candidates))
     return patches
+
+
+def carve_buried(
+    parts: list[PartGeometry],
+    patches: dict[tuple[int, int], ContactPatch],
+    tol: Tolerances,
+    names: tuple[str, ...],
+    units: str,
+    seed: int = 0,
+) -> tuple[
+    dict[tuple[int, int], tuple[int, PartGeometry]],
+    dict[tuple[int, int], ContactPatch],
+    list[str],
+]:
+    """Cut the overlap out of each pair that interpenetrates, and read its contact anew.
+
+    Only pairs with buried samples (``ContactPatch.buried``) are cut, so models without
+    interpenetration pay nothing. The contact of a cut pair is found again between the
+    uncut part and the cut one: the faces the cut leaves are exactly where the two parts
+    press on each other, and they decide the motions (``cfree``), the centroid and the
+    insertion. A pair manifold3d cannot cut (an open or non-manifold mesh) keeps its
+    patch, and its sweeps count the interpenetration as blocking, with a warning saying so.
+
+    Parameters
+    ----------
+    parts : list of PartGeometry
+        The prepared parts.
+    patches : dict
+        ``{(i, j): ContactPatch}`` of the assembled pose (``find_contacts``).
+    tol : Tolerances
+        Contact tolerance, overlap limit, sample spacing, angle tolerance.
+    names : tuple of str
+        Part names, for the warnings.
+    units : str
+        Model units, for the warnings.
+    seed : int
+        Seed of the cut parts' surface samples (one stream per pair).
+
+    Returns
+    -------
+    carved : dict
+        ``{(i, j): (side, PartGeometry)}``: which part of the pair is cut (0 for i, 1 for j)
+        and the cut part prepared.
+    motion_patches : dict
+        ``patches`` with the cut pairs' patches replaced by the contact with the cut part
+        (keeping ``buried`` and ``buried_depth`` of the assembled pose).
+    warnings : list of str
+        One per interpenetrating pair, with its depth and volume.
+    """
+    carved: dict[tuple[int, int], tuple[int, PartGeometry]] = {}
+    motion_patches = dict(patches)
+    warnings: list[str] = []
+    angle = float(np.degrees(np.arcsin(tol.sin_angle)))
+    for (i, j), patch in sorted(patches.items()):
+        if not patch.buried:
+            continue
+        depth = max(patch.depth, patch.buried_depth)
+        told = (
+            f"parts {names[i]!r} and {names[j]!r} interpenetrate deeper than the overlap "
+            f"limit ({tol.overlap_limit:.3g} {units}): {depth:.3g} {units} deep"
+        )
+        try:
+            cut = carve_overlap(parts[i].mesh, parts[j].mesh, (names[i], names[j]))
+        except RelationsError as error:
+            warnings.append(
+                f"{told}, at {patch.buried} sample points: the model looks broken there; "
+                f"they are read as in contact, but {error}; the sweeps count that "
+                "interpenetration as blocking"
+            )
+            continue
+        rng = np.random.default_rng([seed, i, j])
+        geometry = prepare_part(cut.mesh, tol.spacing, rng)
+        a, b = (geometry, parts[j]) if cut.carved == 0 else (parts[i], geometry)
+        found = find_contact_prepared(a, b, tol.contact, tol.overlap_limit, angle)
+        if found is not None:
+            motion_patches[(i, j)] = dataclasses.replace(
+                found, buried=patch.buried, buried_depth=patch.buried_depth
+            )
+        carved[(i, j)] = (cut.carved, geometry)
+        holder = names[(i, j)[cut.carved]]
+        warnings.append(
+            f"{told}, {cut.volume:.3g} {units}^3 in all: the model looks broken there "
+            f"(one part is drawn without the room the other occupies). They are read as in "
+            f"contact, and their motions are tested against {holder!r} with the overlap "
+            "cut out of it: a motion is blocked only where it pushes into new material"
+        )
+    return carved, motion_patches, warnings
 
 
 def _boxes_near(bounds: npt.NDArray[np.float64], margin: float) -> npt.NDArray[np.bool_]:

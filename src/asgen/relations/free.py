@@ -9,6 +9,11 @@ starts inside b first leaves it, which does not count. The same is done from b's
 samples. Touching and sliding are allowed: shrinking keeps the swept points off the faces
 they slide along.
 
+A pair that interpenetrates deeper than any erosion can absorb (a broken model: a shaft
+through a plate drawn without its hole) is tested with the overlap cut out of one part
+(``contact.carve_overlap``): the other part may move back into the room it already
+occupies, but not into new material.
+
 References
 ----------
 Kiyokawa et al., section "Extraction of Part Relationships between Rigid Parts": the
@@ -18,7 +23,7 @@ positive ones (``free[d, i, j] == free[opposite(d), j, i]``).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -187,6 +192,7 @@ def free_matrix(
     axes: npt.NDArray[np.float64],
     erosion: npt.NDArray[np.float64],
     progress: Callable[[int, int], None] | None = None,
+    carved: Mapping[tuple[int, int], tuple[int, PartGeometry]] | None = None,
 ) -> npt.NDArray[np.bool_]:
     """Return the interference-free matrix ``free[d, i, j]`` of prepared parts.
 
@@ -202,6 +208,9 @@ def free_matrix(
         Symmetric: per pair, the penetration tolerance plus its overlap depth.
     progress : callable (done, total) or None
         Called after each tested pair.
+    carved : mapping (i, j) -> (side, PartGeometry), or None
+        For pairs ``i < j`` that interpenetrate: which of the two (0 for i, 1 for j) is
+        replaced, in this pair's tests only, by the prepared part with the overlap cut out.
 
     Returns
     -------
@@ -214,6 +223,7 @@ def free_matrix(
     total = int(sum(t.sum() for t in todo))
     base = np.diag(erosion).copy() if n else np.zeros(0)
     cache: dict[int, npt.NDArray[np.float64]] = {}
+    cut = {} if carved is None else carved
 
     def points(i: int, e: float) -> npt.NDArray[np.float64] | None:
         if e != base[i]:
@@ -227,7 +237,16 @@ def free_matrix(
         d = axes[k]
         for i, j in np.argwhere(todo[k]):
             e = float(erosion[i, j])
-            ok = translation_free_prepared(parts[i], parts[j], d, e, points(i, e), points(j, e))
+            a, b = parts[i], parts[j]
+            points_a, points_b = points(i, e), points(j, e)
+            key = (int(min(i, j)), int(max(i, j)))
+            if key in cut:
+                side, geometry = cut[key]
+                if key[side] == i:
+                    a, points_a = geometry, None
+                else:
+                    b, points_b = geometry, None
+            ok = translation_free_prepared(a, b, d, e, points_a, points_b)
             free[2 * k, i, j] = ok
             free[2 * k + 1, j, i] = ok
             done += 1

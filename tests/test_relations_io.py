@@ -1,0 +1,111 @@
+"""relations.json: an exact round trip, and clear errors for every kind of damage."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from asgen.errors import RelationsError
+from asgen.model import load_assembly
+from asgen.relations import Relations, compute_relations
+from asgen.relations.io import (
+    read_relations,
+    relations_from_dict,
+    relations_to_dict,
+    relations_to_json,
+    write_relations,
+)
+from assemblies import pin_in_plate
+from conftest import real_model
+
+ARRAYS = ("free", "contact", "cfree", "C", "insertion", "insertion_axis")
+
+
+def assert_same(a: Relations, b: Relations) -> None:
+    assert a.names == b.names and a.kinds == b.kinds and a.frame == b.frame
+    for name in ARRAYS:
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    # lengths are written with 6 significant digits
+    assert np.allclose(a.contact_centroid, b.contact_centroid, equal_nan=True, rtol=1e-5)
+    assert np.allclose(a.overlap, b.overlap, rtol=1e-5)
+    assert a.deformations == b.deformations and a.warnings == b.warnings
+
+
+@pytest.fixture(scope="module")
+def belt_drive() -> Relations:
+    return compute_relations(load_assembly(real_model("wrs2020_belt_drive")))
+
+
+def test_real_model_round_trips_exactly(belt_drive: Relations, tmp_path: Path) -> None:
+    write_relations(belt_drive, tmp_path / "relations.json")
+    back = read_relations(tmp_path / "relations.json")
+    assert_same(belt_drive, back)
+    assert relations_to_json(back) == relations_to_json(belt_drive)
+    data = json.loads((tmp_path / "relations.json").read_text())
+    assert data["format"] == "asgen.relations/1"
+    assert data["frame"]["up"] == "+y"
+    assert data["frame"]["direction_vectors_model"]["+z"] == [0.0, 1.0, 0.0]
+
+
+def test_synthetic_model_round_trips() -> None:
+    rel = compute_relations(pin_in_plate())
+    assert_same(rel, relations_from_dict(json.loads(relations_to_json(rel))))
+
+
+def damaged(rel: Relations, change: str) -> dict:
+    data = relations_to_dict(rel)
+    n = rel.n
+    if change == "format":
+        data["format"] = "asgen.relations/2"
+    elif change == "missing parts":
+        del data["parts"]
+    elif change == "short row":
+        data["free"]["+x"][0] = data["free"]["+x"][0][:-1]
+    elif change == "bad character":
+        data["contact"][0] = "2" * n
+    elif change == "asymmetric free":
+        row = list(data["free"]["+x"][0])
+        row[1] = "0" if row[1] == "1" else "1"
+        data["free"]["+x"][0] = "".join(row)
+    elif change == "C out of range":
+        data["C"][0][1] = data["C"][1][0] = 13
+    elif change == "unknown insertion part":
+        data["insertions"].append({"part": "nobody", "into": rel.names[0], "axis": "z"})
+    elif change == "bad axis":
+        data["insertions"][0]["axis"] = "w"
+    elif change == "bad up":
+        data["frame"]["up"] = "up"
+    return data
+
+
+@pytest.mark.parametrize(
+    ("change", "words"),
+    [
+        ("format", "format"),
+        ("missing parts", "parts"),
+        ("short row", "free['+x'] row 0"),
+        ("bad character", "contact row 0"),
+        ("asymmetric free", "free[+x"),
+        ("C out of range", "0..12"),
+        ("unknown insertion part", "nobody"),
+        ("bad axis", "axis"),
+        ("bad up", "up"),
+    ],
+)
+def test_damaged_files_are_rejected_naming_what_is_wrong(change: str, words: str) -> None:
+    rel = compute_relations(pin_in_plate())
+    assert rel.insertion.any()  # the pin is inserted into the plate: "bad axis" has a target
+    with pytest.raises(RelationsError) as error:
+        relations_from_dict(damaged(rel, change))
+    assert words in str(error.value)
+
+
+def test_unreadable_files_name_the_file(tmp_path: Path) -> None:
+    with pytest.raises(RelationsError, match=r"nowhere\.json"):
+        read_relations(tmp_path / "nowhere.json")
+    (tmp_path / "broken.json").write_text("{ not json")
+    with pytest.raises(RelationsError, match=r"broken\.json: not JSON"):
+        read_relations(tmp_path / "broken.json")
