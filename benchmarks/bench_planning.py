@@ -20,8 +20,9 @@ import time
 
 import numpy as np
 
+from asgen.planning.exact import hypervolume
 from asgen.planning.fitness import evaluate, reference_point
-from asgen.planning.nsga import hypervolume, run_nsga
+from asgen.planning.nsga import run_nsga
 from asgen.planning.values import PlanOptions
 from asgen.synth.relations import benchmark_instances, random_relations
 

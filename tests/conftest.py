@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -18,3 +20,15 @@ def real_model(name: str) -> Path:
             pytest.fail(f"real model {path} is missing on CI")
         pytest.skip(f"real model {path} not present")
     return path
+
+
+def run_asgen(*args: str | Path, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """Run the ``asgen`` command line as a user would, in a process of its own."""
+    return subprocess.run(
+        [sys.executable, "-m", "asgen", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=600,
+    )

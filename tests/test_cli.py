@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,17 +13,7 @@ from asgen.model import Assembly
 from asgen.relations import Relations
 from asgen.relations.io import read_relations, write_relations
 from assemblies import caged_block, stacked_boxes
-
-
-def asgen(*args: str | Path, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "asgen", *map(str, args)],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        check=False,
-        timeout=300,
-    )
+from conftest import run_asgen as asgen
 
 
 def export(assembly: Assembly, folder: Path) -> Path:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,17 +17,7 @@ from asgen.planning.values import PlanOptions
 from asgen.relations import Relations, compute_relations
 from asgen.synth.drive_units import build_drive_unit, sample_drive_unit_spec
 from conftest import real_model
-
-
-def asgen(*args: str | Path, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "asgen", *map(str, args)],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        check=False,
-        timeout=600,
-    )
+from conftest import run_asgen as asgen
 
 
 def assert_every_plan_feasible(rel: Relations, orders: np.ndarray, dirs: np.ndarray) -> None:

@@ -18,30 +18,13 @@ from asgen.planning.exact import (
 )
 from asgen.relations.values import Relations
 from asgen.synth.relations import lock_parts, random_relations
+from reference import scalar_evaluation
 
 
 def scalar_fitness(rel: Relations, order, dirs, connected):
     """DESIGN.md's definitions, one sequence, plain loops (independent of the DP)."""
-    n = rel.n
-    for k in range(n):
-        for j in range(k):
-            if not rel.free[dirs[k] ^ 1, order[k], order[j]]:
-                return None
-        if connected and k > 0 and not any(rel.contact[order[k], order[j]] for j in range(k)):
-            return None
-    pos = {part: step for step, part in enumerate(order)}
-    alpha = beta = 0
-    for i in range(n):
-        for j in range(n):
-            if rel.insertion[i, j]:
-                if pos[j] < pos[i]:
-                    alpha += 1
-                else:
-                    beta += 1
-    r = sum(1 for k in range(1, n) if dirs[k] != dirs[k - 1])
-    cstd = [sum(int(rel.C[order[j], order[k]]) for j in range(k)) for k in range(n)]
-    h = max(cstd[1:], default=0)
-    return (2 * n + alpha - beta - r, 12 * (n - 1) - h)
+    feasible, *_, f1, f2 = scalar_evaluation(rel, order, dirs, connected)
+    return (f1, f2) if feasible else None
 
 
 def brute_front(rel: Relations, connected: bool) -> set[tuple[int, int]]:

@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 from asgen.errors import InfeasibleError, PlanError
-from asgen.planning.exact import exact_front
+from asgen.planning.exact import exact_front, hypervolume
 from asgen.planning.fitness import evaluate, reference_point
 from asgen.planning.nsga import (
-    hypervolume,
     nondominated,
     rank_and_crowding,
     run_nsga,

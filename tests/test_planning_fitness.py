@@ -11,6 +11,7 @@ from asgen.errors import PlanError
 from asgen.planning.fitness import evaluate, fewest_changes, order_terms, reference_point
 from asgen.planning.population import initial_population
 from asgen.relations.values import Relations
+from reference import scalar_evaluation
 
 X_POS, X_NEG, Y_POS, Y_NEG, Z_POS, Z_NEG = range(6)
 
@@ -111,33 +112,6 @@ def random_relations_matrix(n: int, rng: np.random.Generator) -> Relations:
     return Relations.from_matrices(
         [f"p{i}" for i in range(n)], free, C=C + C.T, insertion=insertion, contact=contact
     )
-
-
-def scalar_evaluation(rel: Relations, order, dirs, connected: bool):
-    """The definitions of DESIGN.md, one sequence, plain loops."""
-    n = rel.n
-    feasible = True
-    for k in range(n):
-        for j in range(k):
-            if not rel.free[dirs[k] ^ 1, order[k], order[j]]:
-                feasible = False
-        if connected and k > 0 and not any(rel.contact[order[k], order[j]] for j in range(k)):
-            feasible = False
-    position = {part: k for k, part in enumerate(order)}
-    alpha = beta = 0
-    for i in range(n):
-        for j in range(n):
-            if rel.insertion[i, j]:
-                if position[j] < position[i]:
-                    alpha += 1
-                else:
-                    beta += 1
-    r = sum(1 for k in range(1, n) if dirs[k] != dirs[k - 1])
-    cstd = [sum(int(rel.C[order[j], order[k]]) for j in range(k)) for k in range(n)]
-    h = max(cstd[1:], default=0)
-    f1 = 2 * n + alpha - beta - r if feasible else n / 2
-    f2 = 12 * (n - 1) - h if feasible else 0
-    return feasible, alpha, beta, r, cstd, h, f1, f2
 
 
 @pytest.mark.parametrize("connected", [True, False])

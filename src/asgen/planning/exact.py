@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from asgen.arrays import readonly
 from asgen.errors import PlanError
 from asgen.relations.values import Relations
 
@@ -46,12 +47,6 @@ exact front is still affordable when ``states * n`` stays within this times
 _NEG = np.int16(-30000)
 _LIMIT = -20000  # table values below this are unreachable
 _MAX_BITS = 62
-
-
-def _readonly(array: npt.ArrayLike, dtype: type | np.dtype) -> np.ndarray:
-    out = np.array(array, dtype=dtype, copy=True)
-    out.flags.writeable = False
-    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,9 +76,9 @@ class ExactFront:
 
     def __post_init__(self) -> None:
         setter = object.__setattr__
-        setter(self, "points", _readonly(self.points, float))
-        setter(self, "orders", _readonly(self.orders, np.int64))
-        setter(self, "dirs", _readonly(self.dirs, np.int64))
+        setter(self, "points", readonly(self.points, float))
+        setter(self, "orders", readonly(self.orders, np.int64))
+        setter(self, "dirs", readonly(self.dirs, np.int64))
         k = len(self.points)
         if self.points.shape != (k, 2) or self.orders.ndim != 2 or len(self.orders) != k:
             raise PlanError(f"points {self.points.shape} and orders {self.orders.shape} differ")

@@ -16,17 +16,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from asgen.arrays import readonly
 from asgen.errors import PlanError
 from asgen.planning.fitness import evaluate
 from asgen.relations.values import Relations
 
 _CELLS = 4_000_000
-
-
-def _readonly(array: npt.ArrayLike, dtype: type | np.dtype) -> np.ndarray:
-    out = np.array(array, dtype=dtype, copy=True)
-    out.flags.writeable = False
-    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,7 +65,7 @@ class Neighbourhood:
             ("best", float),
             ("dominating", np.int64),
         ):
-            setter(self, name, _readonly(getattr(self, name), dtype))
+            setter(self, name, readonly(getattr(self, name), dtype))
 
     @property
     def n_moves(self) -> int:

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from pymoo.indicators.hv import HV
 from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
@@ -55,30 +54,6 @@ def nondominated(points: npt.ArrayLike) -> npt.NDArray[np.int64]:
     if len(pts) == 0:
         return np.zeros(0, np.int64)
     return np.sort(np.asarray(_SORTING.do(-pts, only_non_dominated_front=True), np.int64))
-
-
-def hypervolume(points: npt.ArrayLike, reference: npt.ArrayLike) -> float:
-    """Return the area dominated by ``points`` and dominating ``reference`` (maximised).
-
-    Parameters
-    ----------
-    points : (k, 2) float
-        (Fitness 1, Fitness 2) rows.
-    reference : (2,) float
-        The reference point (``fitness.reference_point``); rows not strictly better in both
-        coordinates add nothing.
-
-    Examples
-    --------
-    >>> hypervolume([[3, 1], [1, 2]], [0, 0])
-    4.0
-    """
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    ref = np.asarray(reference, dtype=float)
-    pts = pts[(pts > ref).all(axis=1)]
-    if len(pts) == 0:
-        return 0.0
-    return float(HV(ref_point=-ref)(-pts))
 
 
 def rank_and_crowding(

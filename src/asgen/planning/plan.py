@@ -9,11 +9,11 @@ import numpy as np
 import numpy.typing as npt
 
 from asgen.errors import PlanError
-from asgen.planning.exact import exact_front, exact_is_affordable
+from asgen.planning.exact import exact_front, exact_is_affordable, hypervolume
 from asgen.planning.fitness import Evaluation, evaluate, reference_point
 from asgen.planning.locks import ensure_feasible, find_sequence
 from asgen.planning.neighbourhood import check_neighbourhood
-from asgen.planning.nsga import hypervolume, nondominated, run_nsga
+from asgen.planning.nsga import nondominated, run_nsga
 from asgen.planning.values import ExactInfo, Front, Plan, PlanOptions, RunHistory, best_index
 from asgen.relations.values import Relations
 

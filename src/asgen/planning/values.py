@@ -8,15 +8,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from asgen.arrays import readonly
 from asgen.errors import PlanError
 
 PLAN_SOURCES: tuple[str, ...] = ("ga", "exact", "witness")
-
-
-def _readonly(array: npt.ArrayLike, dtype: type | np.dtype) -> np.ndarray:
-    out = np.array(array, dtype=dtype, copy=True)
-    out.flags.writeable = False
-    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -175,7 +170,7 @@ class Plan:
     def __post_init__(self) -> None:
         setter = object.__setattr__
         for name in ("order", "dirs", "cstd"):
-            setter(self, name, _readonly(getattr(self, name), np.int64))
+            setter(self, name, readonly(getattr(self, name), np.int64))
         n = len(self.order)
         if self.dirs.shape != (n,) or self.cstd.shape != (n,):
             raise PlanError(f"order, dirs and cstd must all have length {n}")
@@ -220,9 +215,9 @@ class RunHistory:
 
     def __post_init__(self) -> None:
         setter = object.__setattr__
-        setter(self, "mean_insertion", _readonly(self.mean_insertion, np.float64))
-        setter(self, "mean_constraint", _readonly(self.mean_constraint, np.float64))
-        setter(self, "feasible", _readonly(self.feasible, np.int64))
+        setter(self, "mean_insertion", readonly(self.mean_insertion, np.float64))
+        setter(self, "mean_constraint", readonly(self.mean_constraint, np.float64))
+        setter(self, "feasible", readonly(self.feasible, np.int64))
 
 
 @dataclass(frozen=True, slots=True)
@@ -250,8 +245,8 @@ class ExactInfo:
     seconds: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "points", _readonly(self.points, np.float64))
-        object.__setattr__(self, "reference", _readonly(self.reference, np.float64))
+        object.__setattr__(self, "points", readonly(self.points, np.float64))
+        object.__setattr__(self, "reference", readonly(self.reference, np.float64))
 
     @property
     def ratio(self) -> float:

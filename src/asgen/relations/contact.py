@@ -37,7 +37,7 @@ import numpy.typing as npt
 import trimesh
 
 from asgen.errors import RelationsError
-from asgen.relations.geometry import PartGeometry, prepare_part
+from asgen.relations.geometry import PartGeometry, pair_size, prepare_pair
 
 if TYPE_CHECKING:
     import manifold3d
@@ -171,12 +171,9 @@ def find_contact(
     >>> (patch.centroid.round(1) + 0.0).tolist(), float(patch.depth)
     ([0.0, 0.0, 5.0], 0.0)
     """
-    size = float(np.linalg.norm(np.ptp(np.vstack([mesh_a.bounds, mesh_b.bounds]), axis=0)))
-    rng = np.random.default_rng(0) if rng is None else rng
-    spacing = size / 300 if spacing is None else spacing
-    overlap_limit = 0.01 * size if overlap_limit is None else overlap_limit
-    a = prepare_part(mesh_a, spacing, rng)
-    b = prepare_part(mesh_b, spacing, rng)
+    a, b = prepare_pair(mesh_a, mesh_b, spacing, rng)
+    if overlap_limit is None:
+        overlap_limit = 0.01 * pair_size(mesh_a, mesh_b)
     return find_contact_prepared(a, b, tol, overlap_limit)
 
 

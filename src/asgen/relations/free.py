@@ -29,7 +29,7 @@ import numpy as np
 import numpy.typing as npt
 import trimesh
 
-from asgen.relations.geometry import PartGeometry, prepare_part
+from asgen.relations.geometry import PartGeometry, prepare_pair
 
 _MAX_CROSSINGS = 24
 _ENTER = 1e-6
@@ -74,11 +74,7 @@ def translation_free(
     >>> translation_free(top, bottom, [0, 0, -1], 0.05)
     False
     """
-    size = float(np.linalg.norm(np.ptp(np.vstack([mesh_a.bounds, mesh_b.bounds]), axis=0)))
-    rng = np.random.default_rng(0) if rng is None else rng
-    spacing = size / 300 if spacing is None else spacing
-    a = prepare_part(mesh_a, spacing, rng)
-    b = prepare_part(mesh_b, spacing, rng)
+    a, b = prepare_pair(mesh_a, mesh_b, spacing, rng)
     return translation_free_prepared(a, b, np.asarray(d, dtype=float), tol)
 
 

@@ -290,3 +290,20 @@ def _offset_limits(
     _, thickness = scene.first_hit(start, -unit)
     # A miss (an open mesh) puts no limit: nothing behind the vertex to cross.
     return np.divide(0.4 * thickness, length, out=np.zeros_like(length), where=length > 0)
+
+
+def pair_size(mesh_a: trimesh.Trimesh, mesh_b: trimesh.Trimesh) -> float:
+    """Diagonal of the box around two meshes: the length the pair defaults scale with."""
+    return float(np.linalg.norm(np.ptp(np.vstack([mesh_a.bounds, mesh_b.bounds]), axis=0)))
+
+
+def prepare_pair(
+    mesh_a: trimesh.Trimesh,
+    mesh_b: trimesh.Trimesh,
+    spacing: float | None = None,
+    rng: np.random.Generator | None = None,
+) -> tuple[PartGeometry, PartGeometry]:
+    """Prepare two meshes for a one-off pair test (spacing default: 1/300 of the pair's size)."""
+    rng = np.random.default_rng(0) if rng is None else rng
+    spacing = pair_size(mesh_a, mesh_b) / 300 if spacing is None else spacing
+    return prepare_part(mesh_a, spacing, rng), prepare_part(mesh_b, spacing, rng)

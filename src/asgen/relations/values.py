@@ -7,16 +7,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from asgen.arrays import readonly
 from asgen.directions import AXES, DIRECTIONS, direction_vectors
 from asgen.errors import RelationsError
 
 _MODEL_AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
-
-
-def _readonly(array: npt.ArrayLike, dtype: type | np.dtype) -> np.ndarray:
-    out = np.array(array, dtype=dtype, copy=True)
-    out.flags.writeable = False
-    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -172,7 +167,7 @@ class Relations:
             ("contact_centroid", float),
             ("overlap", float),
         ):
-            setter(self, name, _readonly(getattr(self, name), dtype))
+            setter(self, name, readonly(getattr(self, name), dtype))
         validate_relations(self, n)
 
     @property
