@@ -36,8 +36,9 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-out = Console(highlight=False)
-err = Console(stderr=True, highlight=False)
+# Piped output (a log, a CI run) gets room for the tables instead of the 80-column default.
+out = Console(highlight=False, width=None if sys.stdout.isatty() else 120)
+err = Console(stderr=True, highlight=False, width=None if sys.stderr.isatty() else 120)
 
 ProgressCallback = Callable[[str, int, int], None]
 
@@ -219,12 +220,24 @@ def _print_front(
     best = front.best_plan
     table = Table(title=title or "best plan (highest Fitness 1 + Fitness 2)")
     table.add_column("step", justify="right")
-    table.add_column("part")
+    table.add_column("part", no_wrap=True, min_width=max(map(len, rel.names)))
     table.add_column("direction")
+    table.add_column("model axis")
     table.add_column("CSTD", justify="right")
+    model_axis = _model_axis_labels(rel)
     for k, (part, direction) in enumerate(zip(best.order, best.dirs, strict=True)):
-        table.add_row(str(k + 1), rel.names[part], DIRECTIONS[direction], str(best.cstd[k]))
+        table.add_row(
+            str(k + 1),
+            rel.names[part],
+            DIRECTIONS[direction],
+            model_axis[direction],
+            str(best.cstd[k]),
+        )
     out.print(table)
+    out.print(
+        f"directions are in the assembly frame (+z up = model {rel.frame.up}); "
+        "-z means the part comes down from above"
+    )
     population = front.options.population_for(front.n)
     final_feasible = sum(int(h.feasible[-1]) for h in front.history)
     final_total = population * len(front.history)
@@ -235,7 +248,10 @@ def _print_front(
         f"alpha {best.alpha}, beta {best.beta}, direction changes {best.direction_changes}, "
         f"max CSTD {best.max_cstd}",
     )
-    summary.add_row("front", f"{len(front.plans)} Pareto-optimal plans, all feasible")
+    count = len(front.plans)
+    summary.add_row(
+        "front", f"{count} Pareto-optimal plan{'s' if count != 1 else ''}, all feasible"
+    )
     for d in rel.deformations:
         summary.add_row(f"deformable {d.part}", _describe_deformation(d))
     if final_total:
@@ -262,6 +278,17 @@ def _print_front(
         f"{seconds:.2f} s (" + ", ".join(f"{stage} {t:.2f}s" for stage, t in stages) + ")",
     )
     out.print(summary)
+
+
+def _model_axis_labels(rel: Relations) -> tuple[str, ...]:
+    """Return the model axis of each assembly direction (``-y`` assembly is ``+z`` model)."""
+    import numpy as np
+
+    labels = []
+    for vector in rel.frame.vectors_in_model():
+        axis = int(np.argmax(np.abs(vector)))
+        labels.append(("+" if vector[axis] > 0 else "-") + "xyz"[axis])
+    return tuple(labels)
 
 
 def _plan_options(
@@ -352,8 +379,14 @@ def _print_check(
     report = check_sequence(rel, order, dirs, connected)
     ev = report.evaluation
     table = Table(title=label)
-    for column in ("step", "part", "direction", "feasible", "blocked by", "CSTD"):
-        table.add_column(column, justify="right" if column in ("step", "CSTD") else "left")
+    model_axis = _model_axis_labels(rel)
+    for column in ("step", "part", "direction", "model axis", "feasible", "blocked by", "CSTD"):
+        table.add_column(
+            column,
+            justify="right" if column in ("step", "CSTD") else "left",
+            no_wrap=column != "blocked by",
+            min_width=max(map(len, rel.names)) if column == "part" else None,
+        )
     for k, step in enumerate(report.steps):
         problems = []
         if step.blocked_by:
@@ -364,6 +397,7 @@ def _print_check(
             str(k + 1),
             rel.names[step.part],
             DIRECTIONS[step.direction],
+            model_axis[step.direction],
             "no" if problems else "yes",
             "; ".join(problems),
             str(step.cstd),

@@ -320,7 +320,7 @@ def ensure_feasible(relations: Relations, connected: bool = True) -> None:
         raise InfeasibleError(
             f"no connected assembly sequence: the parts form {len(groups)} groups that touch "
             f"nothing of each other: {text}. Check the contact tolerance, or plan with the "
-            "paper's rule (connected off)",
+            "paper's rule (PlanOptions(connected=False), asgen plan --paper-rule)",
             parts=loose,
         )
     if find_sequence(relations, connected=True) is None:
