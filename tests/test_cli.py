@@ -130,3 +130,47 @@ def test_plan_of_a_locked_model_names_the_parts_and_writes_nothing(tmp_path: Pat
     assert "cage" in result.stderr and "block" in result.stderr
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_check_uses_the_rule_the_plan_was_made_with(tmp_path: Path) -> None:
+    """Two boxes apart: only the paper's rule plans them; check must read the plan that way."""
+    apart = stacked_boxes()
+    top = apart.parts[1].mesh.copy()
+    top.vertices.flags.writeable = True
+    top.apply_translation([100, 0, 0])
+    model = tmp_path / "apart"
+    model.mkdir()
+    apart.parts[0].mesh.export(model / "bottom.stl")
+    top.export(model / "top.stl")
+    assert asgen("plan", model, "-o", "out", cwd=tmp_path).returncode == 3
+    planned = asgen("plan", model, "-o", "out", "--paper-rule", "--runs", "2", cwd=tmp_path)
+    assert planned.returncode == 0, planned.stderr
+    checked = asgen("check", model, "out/plan.json", cwd=tmp_path)
+    assert checked.returncode == 0, checked.stdout
+    assert "paper's rule" in checked.stdout
+    strict = asgen("check", model, "out/plan.json", "--connected", cwd=tmp_path)
+    assert strict.returncode == 1 and "touches no placed part" in strict.stdout
+
+
+def test_outputs_are_written_whole_with_normal_permissions_or_not_at_all(tmp_path: Path) -> None:
+    write_relations(stack_relations(3), tmp_path / "tower.json")
+    (tmp_path / "a_file").write_text("not a folder")
+    result = asgen("plan", "tower.json", "-o", "a_file", "--runs", "1", cwd=tmp_path)
+    assert_clean_error(result, "a_file")
+    (tmp_path / "out" / "plan.json").mkdir(parents=True)  # plan.json cannot be written
+    result = asgen("plan", "tower.json", "-o", "out", "--runs", "1", cwd=tmp_path)
+    assert_clean_error(result, "plan.json")
+    assert not (tmp_path / "out" / "relations.json").exists()  # nothing half-written
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["plan.json"]
+    good = asgen("plan", "tower.json", "-o", "good", "--runs", "1", cwd=tmp_path)
+    assert good.returncode == 0, good.stderr
+    mode = (tmp_path / "good" / "plan.json").stat().st_mode & 0o777
+    assert mode == 0o666 & ~current_umask()
+
+
+def current_umask() -> int:
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

@@ -11,21 +11,21 @@ import pytest
 
 from asgen.model import Assembly, load_assembly
 from asgen.planning.check import check_sequence
-from asgen.planning.fitness import evaluate
 from asgen.planning.plan import plan
 from asgen.planning.values import PlanOptions
 from asgen.relations import Relations, compute_relations
 from asgen.synth.drive_units import build_drive_unit, sample_drive_unit_spec
 from conftest import real_model
 from conftest import run_asgen as asgen
+from reference import scalar_evaluation
 
 
 def assert_every_plan_feasible(rel: Relations, orders: np.ndarray, dirs: np.ndarray) -> None:
-    """Feasible by the vectorised fitness and, step by step, by the sequence check."""
-    assert evaluate(rel, orders, dirs).feasible.all()
+    """Feasible by the plain-loop reading of DESIGN.md, independent of the planner's code."""
+    assert len(orders) > 0
     for order, direction in zip(orders, dirs, strict=True):
-        report = check_sequence(rel, order, direction)
-        assert all(not s.blocked_by and s.connected for s in report.steps)
+        feasible, *_ = scalar_evaluation(rel, order.tolist(), direction.tolist(), connected=True)
+        assert feasible, [rel.names[k] for k in order]
 
 
 @pytest.fixture(scope="module")
@@ -121,5 +121,6 @@ def test_generated_drive_units_plan_with_fully_feasible_fronts(ring: str | None)
         orders = np.array([p.order for p in front.plans])
         dirs = np.array([p.dirs for p in front.plans])
         assert_every_plan_feasible(rel, orders, dirs)
-        final = [int(h.feasible[-1]) for h in front.history]
-        assert sum(final) > 0
+        # Case Study 3: every chromosome of every final population is feasible
+        population = front.options.population_for(rel.n)
+        assert [int(h.feasible[-1]) for h in front.history] == [population] * len(front.history)

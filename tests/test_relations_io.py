@@ -72,12 +72,40 @@ def damaged(rel: Relations, change: str) -> dict:
         data["free"]["+x"][0] = "".join(row)
     elif change == "C out of range":
         data["C"][0][1] = data["C"][1][0] = 13
+        data["contacts"][0].pop("C")
     elif change == "unknown insertion part":
         data["insertions"].append({"part": "nobody", "into": rel.names[0], "axis": "z"})
     elif change == "bad axis":
         data["insertions"][0]["axis"] = "w"
     elif change == "bad up":
         data["frame"]["up"] = "up"
+    elif change == "rotation against up":
+        data["frame"]["model_to_assembly"] = [[0, 1, 0], [1, 0, 0], [0, 0, -1]]
+    elif change == "tolerances not an object":
+        data["tolerances"] = [1, 2]
+    elif change == "timings not an object":
+        data["timings"] = [1, 2]
+    elif change == "factor not a number":
+        data["deformations"] = [{"part": rel.names[1], "kind": "ring", "factor": "big"}]
+    elif change == "deformation of unknown part":
+        data["deformations"] = [{"part": "nobody", "kind": "ring", "factor": 1.1}]
+    elif change == "unknown kind":
+        data["parts"][0]["kind"] = "banana"
+    elif change == "ring with an insertion":
+        data["parts"] = [{"name": name, "kind": "ring"} for name in rel.names]
+    elif change == "C against cfree":
+        data["C"][0][1] -= 1
+        data["C"][1][0] -= 1
+        data["contacts"][0].pop("C")
+    elif change == "contact list against matrix":
+        data["contact"] = ["0" * n] * n
+        data["C"] = [[0] * n for _ in range(n)]
+        data["cfree"] = {label: ["1" * n] * n for label in data["cfree"]}
+        data["insertions"] = []
+    elif change == "contact C against matrix":
+        data["contacts"][0]["C"] = 3
+    elif change == "name twice":
+        data["parts"][1]["name"] = data["parts"][0]["name"]
     return data
 
 
@@ -93,6 +121,17 @@ def damaged(rel: Relations, change: str) -> dict:
         ("unknown insertion part", "nobody"),
         ("bad axis", "axis"),
         ("bad up", "up"),
+        ("rotation against up", "model_to_assembly"),
+        ("tolerances not an object", "tolerances"),
+        ("timings not an object", "timings"),
+        ("factor not a number", "factor"),
+        ("deformation of unknown part", "nobody"),
+        ("unknown kind", "banana"),
+        ("ring with an insertion", "ring-shaped parts have no insertions"),
+        ("C against cfree", "cfree gives"),
+        ("contact list against matrix", "do not touch"),
+        ("contact C against matrix", "contacts[0].C"),
+        ("name twice", "given twice"),
     ],
 )
 def test_damaged_files_are_rejected_naming_what_is_wrong(change: str, words: str) -> None:
@@ -109,3 +148,10 @@ def test_unreadable_files_name_the_file(tmp_path: Path) -> None:
     (tmp_path / "broken.json").write_text("{ not json")
     with pytest.raises(RelationsError, match=r"broken\.json: not JSON"):
         read_relations(tmp_path / "broken.json")
+
+
+def test_kinds_agree_with_the_model_stage() -> None:
+    from asgen.model import KINDS
+    from asgen.relations.values import KINDS as RELATION_KINDS
+
+    assert KINDS == RELATION_KINDS

@@ -63,18 +63,39 @@ def progress_bar() -> Iterator[ProgressCallback]:
         yield report
 
 
-def write_atomically(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file, so no partial file is left."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+def write_files(files: dict[Path, str]) -> None:
+    """Write every ``{path: text}`` or none: all go to temporary files first, then into place.
+
+    Files get the usual permissions (``0o666`` less the umask). A path that cannot be written
+    is an ``AsgenError`` naming it, and no file is left behind.
+    """
+    umask = os.umask(0)
+    os.umask(umask)
+    temporaries: list[tuple[str, Path]] = []
     try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(temporary)
-        raise
+        for path, text in files.items():
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                if path.is_dir():
+                    raise IsADirectoryError(21, "is a folder")
+                handle, temporary = tempfile.mkstemp(
+                    dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
+                )
+                temporaries.append((temporary, path))
+                with os.fdopen(handle, "w", encoding="utf-8") as stream:
+                    stream.write(text)
+                os.chmod(temporary, 0o666 & ~umask)
+            except OSError as error:
+                raise AsgenError(f"{path}: cannot write ({error.strerror or error})") from None
+        for temporary, path in temporaries:
+            try:
+                os.replace(temporary, path)
+            except OSError as error:
+                raise AsgenError(f"{path}: cannot write ({error.strerror or error})") from None
+    finally:
+        for temporary, _ in temporaries:
+            with contextlib.suppress(OSError):
+                os.unlink(temporary)
 
 
 def _print_warnings(warnings: tuple[str, ...], limit: int = 12) -> None:
@@ -108,7 +129,7 @@ def relations(
     options = RelationOptions(up=up, contact_tolerance=contact_tolerance)
     with progress_bar() as progress:
         rel = compute_relations(assembly, options, progress=progress)
-    write_atomically(output, relations_to_json(rel))
+    write_files({output: relations_to_json(rel)})
     _print_warnings(assembly.warnings + rel.warnings)
     print_relations_summary(rel, time.perf_counter() - start)
     out.print(f"wrote {output}")
@@ -128,8 +149,10 @@ def print_relations_summary(rel: object, seconds: float) -> None:
     table = Table(title="relations", show_header=False, box=None)
     table.add_row("parts", str(n))
     table.add_row("pairs in contact", str(int((rel.contact & upper).sum())))
+    model_axes = ["xyz"[int(np.argmax(np.abs(row)))] for row in rel.frame.model_to_assembly]
     insertions = [
-        f"{rel.names[i]} into {rel.names[j]} along {AXES[rel.insertion_axis[i, j]]}"
+        f"{rel.names[i]} into {rel.names[j]} along assembly {AXES[rel.insertion_axis[i, j]]} "
+        f"(model {model_axes[rel.insertion_axis[i, j]]})"
         for i, j in np.argwhere(rel.insertion)
     ]
     table.add_row("insertions found", str(len(insertions)))
@@ -143,7 +166,7 @@ def print_relations_summary(rel: object, seconds: float) -> None:
     for depth, a, b in sorted(overlaps, reverse=True):
         table.add_row("", f"{a} / {b}: {depth:.3g} {rel.units}")
     for d in rel.deformations:
-        table.add_row(f"deformable {d.part}", _describe_deformation(d))
+        table.add_row(f"deformable {d.part}", _describe_deformation(d, rel))
     table.add_row("up axis (model)", rel.frame.up)
     table.add_row(
         "tolerances",
@@ -206,8 +229,9 @@ def _plan_and_write(
         relations_seconds = time.perf_counter() - start
         front = plan(rel, options, progress=progress)
     plan_text = dumps_plan(front, rel)
-    write_atomically(output / "relations.json", relations_to_json(rel))
-    write_atomically(output / "plan.json", plan_text)
+    write_files(
+        {output / "relations.json": relations_to_json(rel), output / "plan.json": plan_text}
+    )
     _print_front(rel, front, relations_seconds, time.perf_counter() - start, title)
     out.print(f"wrote {output / 'plan.json'} and {output / 'relations.json'}")
 
@@ -253,7 +277,7 @@ def _print_front(
         "front", f"{count} Pareto-optimal plan{'s' if count != 1 else ''}, all feasible"
     )
     for d in rel.deformations:
-        summary.add_row(f"deformable {d.part}", _describe_deformation(d))
+        summary.add_row(f"deformable {d.part}", _describe_deformation(d, rel))
     if final_total:
         summary.add_row(
             "feasible plans",
@@ -347,7 +371,15 @@ def check(
             help="A plan.json, or a text file with one 'part direction' per line (# comments)."
         ),
     ],
-    paper_rule: PaperRule = False,
+    paper_rule: Annotated[
+        bool | None,
+        typer.Option(
+            "--paper-rule/--connected",
+            help="Feasibility by free directions only (the paper), or also requiring every part "
+            "after the first to touch a placed one. Default: the rule the plan.json was made "
+            "with; --connected for a text sequence.",
+        ),
+    ] = None,
 ) -> None:
     """Check sequences against MODEL: per step, feasibility and blocking parts; both fitness values.
 
@@ -357,15 +389,28 @@ def check(
 
     with progress_bar() as progress:
         rel = _relations_of(model, progress)
+    connected = True if paper_rule is None else not paper_rule
     if sequence.suffix.lower() == ".json":
-        orders, dirs = sequences_for(read_plan(sequence), rel)
+        plan_file = read_plan(sequence)
+        orders, dirs = sequences_for(plan_file, rel)
+        if paper_rule is None:
+            connected = plan_file.front.options.connected
     else:
         order, direction = read_sequence(sequence, rel)
         orders, dirs = order[None], direction[None]
+    out.print(
+        "rule: "
+        + (
+            "free directions, and every part after the first touches a placed one"
+            if connected
+            else "free directions only (the paper's rule)"
+        )
+        + f"; directions in the assembly frame (+z up = model {rel.frame.up})"
+    )
     all_feasible = True
     for k in range(len(orders)):
         label = f"sequence {k + 1} of {len(orders)}" if len(orders) > 1 else "sequence"
-        all_feasible &= _print_check(rel, orders[k], dirs[k], not paper_rule, label)
+        all_feasible &= _print_check(rel, orders[k], dirs[k], connected, label)
     if not all_feasible:
         raise typer.Exit(1)
 
@@ -417,13 +462,17 @@ def _root() -> None:
     """Assembly sequences a robot can execute, from an assembled 3D CAD model."""
 
 
-def _describe_deformation(d: Deformation) -> str:
+def _describe_deformation(d: Deformation, rel: Relations) -> str:
     """One line on a deformable part: kind, where the kind came from, what was done."""
+    from asgen.directions import DIRECTIONS
+
+    model_axis = dict(zip(DIRECTIONS, _model_axis_labels(rel), strict=True))
     source = "from its name" if d.kind_source == "name" else "set in asgen.toml"
     what = f"{d.kind} ({source})"
     if d.kind == "ring":
         what += (
-            f", scaled by {d.factor:.4g}, then free along {' '.join(d.freed)}"
+            f", scaled by {d.factor:.4g}, then free along "
+            + " ".join(f"{label} (model {model_axis.get(label, '?')})" for label in d.freed)
             if d.factor is not None
             else f", NO scale factor frees it: {d.note}"
         )

@@ -152,6 +152,12 @@ def _field(data: dict[str, Any], key: str, kind: type | tuple[type, ...], where:
     return value
 
 
+def _optional(data: dict[str, Any], key: str, kind: type, default: Any) -> Any:
+    if key not in data:
+        return default
+    return _field(data, key, kind)
+
+
 def _parse_bits(rows: Any, n: int, name: str) -> npt.NDArray[np.bool_]:
     if not isinstance(rows, list) or len(rows) != n:
         raise RelationsError(f"{name} must be a list of {n} rows")
@@ -185,8 +191,17 @@ def relations_from_dict(data: Any) -> Relations:
             raise RelationsError(f"{where} names unknown part {name!r}")
         return index[name]
 
+    if len(set(names)) != n:
+        twice = sorted({name for name in names if names.count(name) > 1})
+        raise RelationsError(f"parts: names given twice: {', '.join(twice)}")
     frame_data = _field(data, "frame", dict)
     frame = Frame(_field(frame_data, "up", str, "frame."))
+    rotation = frame_data.get("model_to_assembly")
+    if rotation is not None and rotation != frame.model_to_assembly.tolist():
+        raise RelationsError(
+            f"frame.model_to_assembly {rotation} does not belong to up {frame.up!r} "
+            f"(expected {frame.model_to_assembly.tolist()})"
+        )
     free_data = _field(data, "free", dict)
     free = np.array(
         [_parse_bits(free_data.get(label), n, f"free[{label!r}]") for label in DIRECTIONS]
@@ -218,6 +233,13 @@ def relations_from_dict(data: Any) -> Relations:
     for k, item in enumerate(data.get("contacts", [])):
         i = part_index(_field(item, "a", str, f"contacts[{k}]."), f"contacts[{k}]")
         j = part_index(_field(item, "b", str, f"contacts[{k}]."), f"contacts[{k}]")
+        if not contact[i, j]:
+            raise RelationsError(
+                f"contacts[{k}] lists {names[i]!r} and {names[j]!r}, which the contact "
+                "matrix says do not touch"
+            )
+        if "C" in item and item["C"] != C[i, j]:
+            raise RelationsError(f"contacts[{k}].C is {item['C']!r}, the C matrix says {C[i, j]}")
         point = item.get("centroid")
         if point is not None:
             if (
@@ -231,20 +253,35 @@ def relations_from_dict(data: Any) -> Relations:
         if not isinstance(depth, int | float) or depth < 0:
             raise RelationsError(f"contacts[{k}].overlap must be a number >= 0")
         overlap[i, j] = overlap[j, i] = depth
-    tolerances = data.get("tolerances", {})
-    deformations = tuple(
-        Deformation(
-            part=str(_field(d, "part", str, f"deformations[{k}].")),
-            kind=str(_field(d, "kind", str, f"deformations[{k}].")),
-            kind_source=str(d.get("kind_source", "file")),
-            factor=d.get("factor"),
-            freed=tuple(d.get("freed", ())),
-            end_pieces=tuple(d.get("end_pieces", ())),
-            note=str(d.get("note", "")),
+    tolerances = _optional(data, "tolerances", dict, {})
+    lengths = {}
+    for key in ("contact", "penetration"):
+        value = tolerances.get(key, 0.0)
+        if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
+            raise RelationsError(f"tolerances.{key} must be a number >= 0, got {value!r}")
+        lengths[key] = float(value)
+    deformations = []
+    for k, d in enumerate(_optional(data, "deformations", list, [])):
+        where = f"deformations[{k}]."
+        factor = d.get("factor") if isinstance(d, dict) else None
+        if factor is not None and (
+            isinstance(factor, bool) or not isinstance(factor, int | float) or factor <= 0
+        ):
+            raise RelationsError(f"{where}factor must be a positive number or null, got {factor!r}")
+        deformations.append(
+            Deformation(
+                part=_field(d, "part", str, where),
+                kind=_field(d, "kind", str, where),
+                kind_source=str(d.get("kind_source", "file")),
+                factor=None if factor is None else float(factor),
+                freed=tuple(map(str, _optional(d, "freed", list, []))),
+                end_pieces=tuple(map(str, _optional(d, "end_pieces", list, []))),
+                note=str(d.get("note", "")),
+            )
         )
-        for k, d in enumerate(data.get("deformations", []))
-    )
-    timings = data.get("timings", {})
+    timings = _optional(data, "timings", dict, {})
+    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in timings.values()):
+        raise RelationsError("timings must map stage names to seconds")
     return Relations(
         names=tuple(names),
         kinds=tuple(kinds),
@@ -257,10 +294,10 @@ def relations_from_dict(data: Any) -> Relations:
         insertion_axis=axis,
         contact_centroid=centroid,
         overlap=overlap,
-        contact_tolerance=float(tolerances.get("contact", 0.0)),
-        penetration_tolerance=float(tolerances.get("penetration", 0.0)),
+        contact_tolerance=lengths["contact"],
+        penetration_tolerance=lengths["penetration"],
         units=str(data.get("units", "mm")),
-        deformations=deformations,
-        warnings=tuple(str(w) for w in data.get("warnings", [])),
+        deformations=tuple(deformations),
+        warnings=tuple(str(w) for w in _optional(data, "warnings", list, [])),
         timings=tuple((str(k), float(v)) for k, v in timings.items()),
     )

@@ -12,6 +12,8 @@ from asgen.directions import AXES, DIRECTIONS, direction_vectors
 from asgen.errors import RelationsError
 
 _MODEL_AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+#: Part kinds, as ``asgen.model.KINDS`` (not imported: this module stays free of geometry).
+KINDS = ("rigid", "ring", "string")
 
 
 @dataclass(frozen=True, slots=True)
@@ -230,9 +232,20 @@ class Relations:
 def validate_relations(rel: Relations, n: int) -> None:
     """Check shapes and the identities of DESIGN.md; raise ``RelationsError`` on the first fault."""
     if len(set(rel.names)) != n:
-        raise RelationsError("part names are not unique")
+        twice = sorted({name for name in rel.names if rel.names.count(name) > 1})
+        raise RelationsError(f"part names are not unique: {', '.join(twice)}")
     if len(rel.kinds) != n:
         raise RelationsError(f"{len(rel.kinds)} kinds for {n} parts")
+    for name, kind in zip(rel.names, rel.kinds, strict=True):
+        if kind not in KINDS:
+            raise RelationsError(f"part {name!r} has unknown kind {kind!r} ({', '.join(KINDS)})")
+    for d in rel.deformations:
+        if d.part not in rel.names:
+            raise RelationsError(f"deformation of unknown part {d.part!r}")
+        if d.kind != rel.kinds[rel.names.index(d.part)] or d.kind == "rigid":
+            raise RelationsError(
+                f"deformation of {d.part!r} says kind {d.kind!r}, the part does not"
+            )
     shapes = {
         "free": (6, n, n),
         "contact": (n, n),
@@ -278,3 +291,15 @@ def validate_relations(rel: Relations, n: int) -> None:
     axis = rel.insertion_axis
     if ((axis >= 0) != rel.insertion).any() or axis.max(initial=-1) > 2:
         raise RelationsError("insertion_axis must be 0..2 exactly where insertion holds, else -1")
+    ring = np.array([kind == "ring" for kind in rel.kinds], bool)
+    if rel.insertion[ring].any() or rel.insertion[:, ring].any():
+        raise RelationsError("ring-shaped parts have no insertions (zero rows and columns)")
+    if not rel.cfree.all():  # cfree given (hand-made relations may give C alone)
+        derived = np.where(rel.contact, 12 - rel.cfree.sum(axis=0), 0)
+        bad = np.argwhere(derived != rel.C)
+        if len(bad):
+            i, j = bad[0]
+            raise RelationsError(
+                f"C[{rel.names[i]}, {rel.names[j]}] is {rel.C[i, j]}, but cfree gives "
+                f"{derived[i, j]} (C = 12 - number of free motions where in contact)"
+            )
