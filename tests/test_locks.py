@@ -15,6 +15,7 @@ from asgen.planning.locks import (
     find_contact_groups,
     find_locked_parts,
     find_sequence,
+    find_stuck_subassembly,
 )
 from asgen.relations import compute_relations
 from asgen.relations.values import Relations
@@ -252,3 +253,95 @@ def test_real_geometry_block_in_a_closed_cage_is_locked():
     assert find_locked_parts(stacked) is None
     order, dirs = find_sequence(stacked)
     assert order.tolist() == [0, 1] and dirs.tolist() == [5, 5]  # top comes down on bottom
+
+
+def connected_only_chain():
+    """Contacts p0-p1-p2. p2 clears p0 only moving along +x, where it hits p1; p0 clears p2
+    only along -x, where it hits p1. Whichever of p0 and p2 comes last is blocked, and they
+    cannot go first together (they do not touch); the paper's rule allows p0, p2, p1."""
+    free = np.ones((6, 3, 3), bool)
+    for d in (1, 2, 3, 4, 5):
+        block(free, 2, d, 0)
+    block(free, 2, 0, 1)
+    block(free, 0, 1, 1)
+    C = np.zeros((3, 3), int)
+    C[0, 1] = C[1, 0] = C[1, 2] = C[2, 1] = 5
+    return relations(free, C)
+
+
+def test_connected_rule_alone_names_the_parts_that_cannot_join():
+    rel = connected_only_chain()
+    assert find_locked_parts(rel) is None and len(find_contact_groups(rel)) == 1
+    assert find_sequence(rel, connected=False) is not None
+    assert not connected_orders(rel)
+    assert find_stuck_subassembly(rel) == ((0, 1), True)
+    ensure_feasible(rel, connected=False)
+    with pytest.raises(InfeasibleError) as err:
+        ensure_feasible(rel, connected=True)
+    message = str(err.value)
+    assert "has 2 of the 3 parts (p0, p1)" in message
+    assert "p2 cannot come in along any direction (+x hits p0; -x hits p1; +y hits p0;" in message
+    assert "connected rule off" in message
+    # p2 cannot join; p0 and p1 together block it (neither alone does)
+    assert err.value.parts == ("p0", "p1", "p2")
+
+
+def buildable_prefix(rel, order):
+    """How many leading parts of ``order`` can be assembled under the connected rule."""
+    for k in range(len(order)):
+        placed = list(order[:k])
+        joins = any(rel.free[d, order[k], placed].all() for d in range(6))
+        if not joins or (k and not rel.contact[order[k], placed].any()):
+            return k
+    return len(order)
+
+
+def test_stuck_subassembly_against_brute_force():
+    """Random 5-part models that only the connected rule makes infeasible: the sub-assembly
+    is as large as the longest buildable prefix of any order, can be built, and no part
+    outside it can join; the error names every outside part and parts blocking each one."""
+    rng = np.random.default_rng(3)
+    n, found = 5, 0
+    for _ in range(3000):
+        free = np.ones((6, n, n), bool)
+        for d in range(0, 6, 2):
+            f = rng.random((n, n)) < 0.55
+            free[d], free[d + 1] = f, f.T
+        free[:, range(n), range(n)] = True
+        C = np.zeros((n, n), int)
+        for i, j in itertools.combinations(range(n), 2):
+            if j == i + 1 or rng.random() < 0.2:
+                C[i, j] = C[j, i] = 5
+        rel = relations(free, C)
+        if find_sequence(rel, connected=False) is None or find_sequence(rel) is not None:
+            continue
+        assert not connected_orders(rel)
+        found += 1
+        built, complete = find_stuck_subassembly(rel)
+        assert complete
+        longest = max(buildable_prefix(rel, o) for o in itertools.permutations(range(n)))
+        assert len(built) == longest < n
+        assert any(buildable_prefix(rel, o) == len(built) for o in itertools.permutations(built))
+        outside = [k for k in range(n) if k not in built]
+        for k in outside:
+            assert not rel.contact[k, list(built)].any() or not any(
+                rel.free[d, k, list(built)].all() for d in range(6)
+            )
+        with pytest.raises(InfeasibleError) as err:
+            ensure_feasible(rel)
+        parts = [rel.index(name) for name in err.value.parts]
+        assert parts == sorted(parts) and set(outside) <= set(parts)
+        blocking = [j for j in parts if j in built]
+        for k in outside:
+            if rel.contact[k, list(built)].any():
+                assert not any(rel.free[d, k, blocking].all() for d in range(6))
+        # a search cut short still returns a sub-assembly no part can join
+        short, complete = find_stuck_subassembly(rel, limit=1)
+        assert not complete
+        for k in (k for k in range(n) if k not in short):
+            assert not rel.contact[k, list(short)].any() or not any(
+                rel.free[d, k, list(short)].all() for d in range(6)
+            )
+        if found == 12:
+            break
+    assert found == 12

@@ -23,7 +23,7 @@ from asgen.planning.io import (
 )
 from asgen.planning.plan import plan
 from asgen.planning.values import PlanOptions
-from asgen.relations.values import Relations
+from asgen.relations.values import Frame, Relations
 from asgen.synth.relations import random_relations
 
 
@@ -120,6 +120,24 @@ def test_round_trip_and_every_plan_feasible_when_checked(product, front, tmp_pat
         (lambda d: d["options"].update(colour="red"), "options: unknown option"),
         (lambda d: d["history"][0].update(feasible=[1, 2]), r"history\[0\].feasible: expected"),
         (lambda d: d["frame"].update(up="up"), "frame.up"),
+        (
+            lambda d: d["frame"].update(model_to_assembly=[[1, 0, 0], [0, 1, 0], [0, 0, 1]]),
+            r"frame.model_to_assembly: .* is not the rotation of up '\+y'",
+        ),
+        (
+            lambda d: d["plans"][1]["steps"][3].update(
+                vector=[-x for x in d["plans"][1]["steps"][3]["vector"]]
+            ),
+            r"plans\[1\].steps\[3\].vector: .* is not the model vector of",
+        ),
+        (
+            lambda d: d["plans"][0]["steps"][0].update(vector=[0, 0, 1, 0]),
+            r"plans\[0\].steps\[0\].vector: expected 3 numbers",
+        ),
+        (
+            lambda d: d["plans"][0]["steps"][0].pop("vector"),
+            r"plans\[0\].steps\[0\].vector: missing",
+        ),
     ],
 )
 def test_validation_names_the_field(product, front, edit, message):
@@ -141,10 +159,48 @@ def test_unreadable_files(tmp_path):
 
 
 def test_sequences_for_other_model(product, front):
-    loaded = plan_from_dict(plan_to_dict(front, product))
+    loaded = plan_from_dict(plan_to_dict(front, product), source="out/plan.json")
+    assert loaded.source == "out/plan.json"
     other = Relations.from_matrices(["a", "b"], np.ones((6, 2, 2), bool))
-    with pytest.raises(PlanError, match="missing a, b"):
+    with pytest.raises(PlanError, match=r"^out/plan.json: the plan's parts differ .*missing a, b"):
         sequences_for(loaded, other)
+
+
+def in_frame(rel: Relations, up: str) -> Relations:
+    """The same product with its relations expressed in the assembly frame of ``up``."""
+    model = rel.frame.vectors_in_model()  # direction d of rel, in model coordinates
+    new = Frame(up).to_assembly(model)
+    index = [int(2 * np.argmax(np.abs(v)) + (v.sum() < 0)) for v in new]
+    free = np.empty_like(rel.free)
+    free[index] = rel.free
+    return Relations.from_matrices(
+        rel.names, free, C=rel.C, insertion=rel.insertion, contact=rel.contact, up=up
+    )
+
+
+def test_plan_checked_in_another_frame(product, front, tmp_path):
+    """A plan.json written with up +y, checked against relations computed with up +z (the
+    same model), gives the same feasibility and fitness values."""
+    loaded = read_plan(write_plan(tmp_path / "plan.json", front, product))
+    assert loaded.frame.up == "+y"
+    other = in_frame(product, "+z")
+    assert not (other.free == product.free).all()
+    mine = evaluate(product, *sequences_for(loaded, product))
+    orders, dirs = sequences_for(loaded, other)
+    theirs = evaluate(other, orders, dirs)
+    assert theirs.feasible.all()
+    assert theirs.feasible.tolist() == mine.feasible.tolist()
+    assert theirs.insertion.tolist() == mine.insertion.tolist()
+    assert theirs.constraint.tolist() == mine.constraint.tolist()
+    # plan -z (down) is model -y, which is -y of the +z frame
+    plan_dirs = np.array([p.dirs for p in loaded.front.plans])
+    assert (dirs[plan_dirs == 5] == 3).all() and (dirs[plan_dirs == 4] == 2).all()
+    assert (dirs[plan_dirs == 0] == 0).all()
+    # without the mapping (the old behaviour) the same plans are not all feasible
+    assert not evaluate(other, orders, plan_dirs).feasible.all()
+    # and the round trip through a third frame gives the same again
+    third = in_frame(product, "-x")
+    assert evaluate(third, *sequences_for(loaded, third)).feasible.all()
 
 
 def test_text_sequence(tmp_path):
@@ -157,9 +213,61 @@ def test_text_sequence(tmp_path):
         ("base -z\npeg -z\nlid -z\nbase -z\n", r":4: part 'base' already placed at line 1"),
         ("base -z\npeg sideways\nlid -z\n", r":2: unknown direction 'sideways'"),
         ("base -z\nbolt -z\n", r":2: unknown part 'bolt'"),
-        ("base -z peg\n", r":1: expected 'part direction'"),
+        ("base -z peg\n", r":1: unknown part 'base -z'"),
+        ("base\n", r":1: expected 'part direction', got 'base'"),
+        ('"base -z\n', r":1: no closing"),
+        ('"base"-z\n', r":1: expected a space after the quoted part name"),
+        ('"base" # no direction\n', r":1: expected '\"part\" direction'"),
         ("base -z\n", r"leaves out peg, lid"),
     ]
     for text, message in cases:
         with pytest.raises(PlanError, match=message):
             parse_sequence(text, rel, source="seq.txt")
+
+
+def test_text_sequence_names_with_spaces_and_quotes(tmp_path):
+    names = ["base plate", "bolt #2", "lid", "top  cover"]
+    rel = Relations.from_matrices(names, np.ones((6, 4, 4), bool))
+    text = (
+        "base plate   -z  # the last field is the direction\n"
+        '"bolt #2" +z # quoted: the # is part of the name\n'
+        '"lid"\t-x\n'
+        "top  cover y\n"
+    )
+    order, dirs = parse_sequence(text, rel)
+    assert order.tolist() == [0, 1, 2, 3] and dirs.tolist() == [5, 4, 1, 2]
+    with pytest.raises(PlanError, match=r":1: unknown part 'base'"):
+        parse_sequence("base -z\n", rel)  # the name is whole or nothing
+    with pytest.raises(PlanError, match=r":2: expected 'part direction', got 'bolt' \('#' starts"):
+        parse_sequence("base plate -z\nbolt #2 +z\n", rel)  # unquoted: # starts a comment
+
+
+def test_text_sequence_with_a_byte_order_mark(tmp_path):
+    rel = Relations.from_matrices(["bottom", "top"], np.ones((6, 2, 2), bool))
+    path = tmp_path / "seq.txt"
+    path.write_bytes("bottom -z\r\ntop -z\r\n".encode("utf-8-sig"))  # Windows Notepad
+    order, dirs = read_sequence(path, rel)
+    assert order.tolist() == [0, 1] and dirs.tolist() == [5, 5]
+    assert parse_sequence("\ufeffbottom -z\ntop -z", rel)[0].tolist() == [0, 1]
+    path.write_bytes(b"bottom -z\n\xff\xfe\n")
+    with pytest.raises(PlanError, match="not UTF-8"):
+        read_sequence(path, rel)
+
+
+def test_text_sequence_model_axes():
+    """``model:`` directions are the CAD's axes, converted through the relations' frame."""
+    rel = Relations.from_matrices(["a", "b", "c", "d"], np.ones((6, 4, 4), bool), up="+y")
+    # up +y: model +y is assembly +z, model -y is -z, model +z is assembly -y, x stays
+    _, dirs = parse_sequence("a model:-y\nb MODEL:+Y\nc model:z\nd model:-x\n", rel)
+    assert dirs.tolist() == [5, 4, 3, 1]
+    mixed = parse_sequence("a -z\nb +z\nc -y\nd -x\n", rel)
+    assert mixed[1].tolist() == dirs.tolist()
+    up_z = Relations.from_matrices(["a", "b", "c", "d"], np.ones((6, 4, 4), bool))
+    assert parse_sequence("a model:-y\nb model:+y\nc model:z\nd model:-x", up_z)[1].tolist() == [
+        3,
+        2,
+        4,
+        1,
+    ]
+    with pytest.raises(PlanError, match=r":2: unknown direction 'up'"):
+        parse_sequence("a model:-y\nb model:up\n", rel)

@@ -368,7 +368,9 @@ def check(
     sequence: Annotated[
         Path,
         typer.Argument(
-            help="A plan.json, or a text file with one 'part direction' per line (# comments)."
+            help="A plan.json, or a text file with one 'part direction' per line: '-z' in the "
+            "assembly frame or 'model:+y' in the CAD's axes; \"quoted names\" may hold spaces "
+            "or #; # starts a comment."
         ),
     ],
     paper_rule: Annotated[

@@ -34,7 +34,9 @@ class InfeasibleError(AsgenError):
     message : str
         What locks.
     parts : tuple of str
-        A smallest set of parts none of which can leave the others.
+        The parts to look at: a smallest set of parts none of which can leave the others; or,
+        under the connected rule, the parts that touch nothing of the rest, or that can never
+        join the largest buildable sub-assembly together with the parts that block them.
     """
 
     def __init__(self, message: str, parts: tuple[str, ...] = ()) -> None:

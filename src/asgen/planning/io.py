@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from asgen.directions import DIRECTIONS, parse_direction
+from asgen.directions import DIRECTIONS, direction_vectors, parse_direction
 from asgen.errors import PlanError
 from asgen.planning.values import (
     PLAN_SOURCES,
@@ -93,6 +93,8 @@ class PlanFile:
         The assembly frame.
     units : str
         Model length unit.
+    source : str
+        Where it was read from (the file path), for messages.
     """
 
     front: Front
@@ -100,6 +102,7 @@ class PlanFile:
     kinds: tuple[str, ...]
     frame: Frame
     units: str
+    source: str = "plan.json"
 
 
 def _number(value: float) -> float | int:
@@ -255,6 +258,10 @@ def _kind_name(kind: type | tuple[type, ...]) -> str:
 def plan_from_dict(data: Any, source: str = "plan.json") -> PlanFile:
     """Validate a ``plan.json`` document and return its content.
 
+    Besides types and ranges, the frame must agree with itself: ``frame.model_to_assembly``
+    (where given) must be the rotation of ``frame.up``, and every step's ``vector`` the unit
+    vector, in model coordinates, of its ``direction`` in that frame.
+
     Parameters
     ----------
     data : object
@@ -287,6 +294,15 @@ def plan_from_dict(data: Any, source: str = "plan.json") -> PlanFile:
         frame = Frame(r.get(frame_data, "up", "frame", str))
     except Exception as exc:
         raise r.fail("frame.up", str(exc)) from None
+    if "model_to_assembly" in frame_data:
+        rows = r.get(frame_data, "model_to_assembly", "frame", list)
+        if rows != frame.model_to_assembly.tolist():
+            raise r.fail(
+                "frame.model_to_assembly",
+                f"{rows!r} is not the rotation of up {frame.up!r}: "
+                f"{frame.model_to_assembly.tolist()!r}",
+            )
+    model_vectors = frame.vectors_in_model()
     index = {name: k for k, name in enumerate(names)}
 
     plans = []
@@ -304,8 +320,16 @@ def plan_from_dict(data: Any, source: str = "plan.json") -> PlanFile:
             label = r.get(step, "direction", at, str)
             if label not in DIRECTIONS:
                 raise r.fail(f"{at}.direction", f"{label!r} is not one of {', '.join(DIRECTIONS)}")
+            direction = DIRECTIONS.index(label)
+            vector = r.numbers(step, "vector", at, 3)
+            if not np.allclose(vector, model_vectors[direction], rtol=0.0, atol=1e-9):
+                raise r.fail(
+                    f"{at}.vector",
+                    f"{vector!r} is not the model vector of {label} for up {frame.up}: "
+                    f"{[_number(x) for x in model_vectors[direction].tolist()]!r}",
+                )
             order.append(index[name])
-            dirs.append(DIRECTIONS.index(label))
+            dirs.append(direction)
             cstd.append(r.get(step, "cstd", at, int))
         if len(set(order)) != n:
             raise r.fail(f"{where}.steps", "a part appears more than once")
@@ -394,7 +418,14 @@ def plan_from_dict(data: Any, source: str = "plan.json") -> PlanFile:
         )
     except PlanError as exc:
         raise r.fail("plans", str(exc)) from None
-    return PlanFile(front=front, names=tuple(names), kinds=tuple(kinds), frame=frame, units=units)
+    return PlanFile(
+        front=front,
+        names=tuple(names),
+        kinds=tuple(kinds),
+        frame=frame,
+        units=units,
+        source=source,
+    )
 
 
 def read_plan(path: str | Path) -> PlanFile:
@@ -416,22 +447,43 @@ def read_plan(path: str | Path) -> PlanFile:
     return plan_from_dict(data, source=str(p))
 
 
+def _model_to_direction(frame: Frame, vectors: npt.ArrayLike) -> npt.NDArray[np.int64]:
+    """Direction indices, in ``frame``, of unit axis vectors ``(..., 3)`` in model coordinates."""
+    in_frame = frame.to_assembly(vectors)
+    # a signed permutation maps axis unit vectors onto axis unit vectors, exactly
+    axis = np.argmax(np.abs(in_frame), axis=-1)
+    sign = np.take_along_axis(in_frame, axis[..., None], axis=-1)[..., 0]
+    return (2 * axis + (sign < 0)).astype(np.int64)
+
+
 def sequences_for(
     plan_file: PlanFile, relations: Relations
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
     """Return the plans of a ``plan.json`` as ``orders, dirs (k, n)`` in the relations' indices.
 
+    Parts are matched by name. Directions are matched through model coordinates: each step's
+    direction is in the file's frame; its unit vector in the model is expressed in the
+    relations' frame (``relations.frame.to_assembly``), so a plan written with up ``+y`` checks
+    the same against relations computed with up ``+z``.
+
     Raises
     ------
     PlanError
-        If the file's parts are not exactly the relations' parts.
+        If the file's parts are not exactly the relations' parts (the message starts with
+        the file).
+
+    Examples
+    --------
+    >>> from asgen.relations.values import Frame
+    >>> _model_to_direction(Frame("+z"), Frame("+y").vectors_in_model()).tolist()
+    [0, 1, 5, 4, 2, 3]
     """
     mine, theirs = set(plan_file.names), set(relations.names)
     if mine != theirs:
         missing = sorted(theirs - mine)
         extra = sorted(mine - theirs)
         raise PlanError(
-            "the plan's parts differ from the model's: "
+            f"{plan_file.source}: the plan's parts differ from the model's: "
             + "; ".join(
                 filter(
                     None,
@@ -443,9 +495,44 @@ def sequences_for(
             )
         )
     remap = np.array([relations.index(name) for name in plan_file.names], np.int64)
+    to_theirs = _model_to_direction(relations.frame, plan_file.frame.vectors_in_model())
     orders = np.array([remap[p.order] for p in plan_file.front.plans], np.int64)
-    dirs = np.array([p.dirs for p in plan_file.front.plans], np.int64)
+    dirs = np.array([to_theirs[p.dirs] for p in plan_file.front.plans], np.int64)
     return orders, dirs
+
+
+_MODEL_PREFIX = "model:"
+
+
+def _split_line(line: str) -> tuple[str, str] | None:
+    """Split one sequence line into ``(part, direction)``; None for a blank or comment line.
+
+    Raises
+    ------
+    ValueError
+        With what is wrong (the caller adds the line).
+    """
+    text = line.strip()
+    if text.startswith('"'):
+        end = text.find('"', 1)
+        if end < 0:
+            raise ValueError(f"no closing '\"' in {text!r}")
+        name, rest = text[1:end], text[end + 1 :]
+        if rest and not rest[0].isspace():
+            raise ValueError(f"expected a space after the quoted part name in {text!r}")
+        fields = rest.split("#", 1)[0].split()
+        if len(fields) != 1:
+            raise ValueError(f"expected '\"part\" direction', got {text!r}")
+        return name, fields[0]
+    text, comment, _ = text.partition("#")
+    text = text.strip()
+    if not text:
+        return None
+    fields = text.rsplit(None, 1)
+    if len(fields) != 2:
+        hint = " ('#' starts a comment: put a part name that holds one in double quotes)"
+        raise ValueError(f"expected 'part direction', got {text!r}{hint if comment else ''}")
+    return fields[0], fields[1]
 
 
 def parse_sequence(
@@ -453,12 +540,24 @@ def parse_sequence(
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
     r"""Parse a user's sequence: one ``part direction`` per line, ``#`` starts a comment.
 
+    The syntax of a line:
+
+    - the last field is the direction and everything before it (spaces included) is the
+      part name: ``left motor bracket -z``; a name may be put in double quotes,
+      ``"bolt #2" -z``, and must be when it holds ``#`` (otherwise a comment starts there);
+      a name cannot hold a ``"``;
+    - a direction is in the assembly frame (``+x``, ``-z``, ``z`` = ``+z``, any case), or in the
+      model's own axes with the prefix ``model:`` (``model:-y``), converted through the
+      relations' frame, for axes read off the CAD;
+    - ``#`` to the end of the line is a comment; blank lines are skipped; a leading byte-order
+      mark is ignored.
+
     Parameters
     ----------
     text : str
         The sequence text, e.g. ``"base -z\nlid -z  # from above"``.
     relations : Relations
-        The model (part names).
+        The model (part names, frame).
     source : str
         Name used in error messages (the file path).
 
@@ -466,6 +565,7 @@ def parse_sequence(
     -------
     order : (n,) int
     dirs : (n,) int
+        Directions in the assembly frame.
 
     Raises
     ------
@@ -480,25 +580,34 @@ def parse_sequence(
     >>> order, dirs = parse_sequence("# lid last\nbase +z\nlid -z  # from above", rel)
     >>> order.tolist(), dirs.tolist()
     ([0, 1], [4, 5])
+    >>> rel = Relations.from_matrices(["base", "top cover"], np.ones((6, 2, 2), bool), up="+y")
+    >>> order, dirs = parse_sequence('"base" +z\ntop cover model:-y', rel)
+    >>> order.tolist(), dirs.tolist()  # model -y is assembly -z (down) for up +y
+    ([0, 1], [4, 5])
     """
     order: list[int] = []
     dirs: list[int] = []
     seen: dict[int, int] = {}
-    for number, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].strip()
-        if not line:
+    index = {name: k for k, name in enumerate(relations.names)}
+    model_directions = _model_to_direction(relations.frame, direction_vectors())
+    for number, raw in enumerate(text.removeprefix("\ufeff").splitlines(), start=1):
+        try:
+            fields = _split_line(raw)
+        except ValueError as exc:
+            raise PlanError(f"{source}:{number}: {exc}") from None
+        if fields is None:
             continue
-        fields = line.split()
-        if len(fields) != 2:
-            raise PlanError(f"{source}:{number}: expected 'part direction', got {line!r}")
         name, label = fields
-        if name not in relations.names:
+        if name not in index:
             raise PlanError(f"{source}:{number}: unknown part {name!r}")
-        part = relations.names.index(name)
+        part = index[name]
         if part in seen:
             raise PlanError(f"{source}:{number}: part {name!r} already placed at line {seen[part]}")
         try:
-            direction = parse_direction(label)
+            if label.lower().startswith(_MODEL_PREFIX):
+                direction = int(model_directions[parse_direction(label[len(_MODEL_PREFIX) :])])
+            else:
+                direction = parse_direction(label)
         except ValueError as exc:
             raise PlanError(f"{source}:{number}: {exc}") from None
         seen[part] = number
@@ -513,10 +622,12 @@ def parse_sequence(
 def read_sequence(
     path: str | Path, relations: Relations
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
-    """Read a text sequence file (see ``parse_sequence``)."""
+    """Read a text sequence file, UTF-8 with or without a byte-order mark (``parse_sequence``)."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")
     except OSError as exc:
         raise PlanError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise PlanError(f"{p}: not UTF-8 text: {exc.reason} at byte {exc.start}") from None
     return parse_sequence(text, relations, source=str(p))

@@ -26,10 +26,15 @@ Two parts caged in each other:
 
 from __future__ import annotations
 
+import functools
+import itertools
+import operator
+
 import numpy as np
 import numpy.typing as npt
 from scipy.sparse.csgraph import connected_components
 
+from asgen.directions import DIRECTIONS
 from asgen.errors import InfeasibleError, PlanError
 from asgen.relations.values import Relations
 
@@ -281,13 +286,102 @@ def find_sequence(
     return order, dirs
 
 
+def _can_join(blockers: list[list[int]], touching: list[int], k: int, placed: int) -> bool:
+    """Whether part k can be added to ``placed`` under the connected rule."""
+    return bool(touching[k] & placed) and _exit_direction(blockers, k, placed) >= 0
+
+
+def find_stuck_subassembly(
+    relations: Relations, limit: int = _SEARCH_NODES // 4
+) -> tuple[tuple[int, ...], bool]:
+    """Return a largest sub-assembly that can be built under the connected rule.
+
+    The sub-assemblies that can be built (each part free in some direction against the parts
+    before it and touching one of them) are searched depth first from every single part,
+    each visited once. When the model has no connected sequence, the parts outside the
+    largest one are the parts that can never join. After ``limit`` sub-assemblies the
+    largest found so far is taken and grown while some part can still join, so it is always
+    one that no part can join.
+
+    Parameters
+    ----------
+    relations : Relations
+        The model.
+    limit : int
+        The most sub-assemblies to visit.
+
+    Returns
+    -------
+    parts : tuple of int
+        The sub-assembly's parts, sorted (all parts when a connected sequence exists).
+    complete : bool
+        Whether the search visited every buildable sub-assembly (so no larger one exists).
+
+    Examples
+    --------
+    A chain of contacts a-b-c. Part c clears a only moving along +x, where it hits b; a
+    clears c only along -x, where it hits b. So whichever of a and c comes last is blocked,
+    and a and c cannot go first together (they do not touch); with the paper's rule a, c, b
+    is a sequence:
+
+    >>> import numpy as np
+    >>> from asgen.relations.values import Relations
+    >>> free = np.ones((6, 3, 3), bool)
+    >>> def block(k, d, j):  # part k moved along direction d hits part j
+    ...     free[d, k, j] = free[d ^ 1, j, k] = False
+    >>> for d in (1, 2, 3, 4, 5):
+    ...     block(2, d, 0)
+    >>> block(2, 0, 1); block(0, 1, 1)
+    >>> rel = Relations.from_matrices(list("abc"), free, [[0, 5, 0], [5, 0, 5], [0, 5, 0]])
+    >>> find_stuck_subassembly(rel)
+    ((0, 1), True)
+    >>> find_sequence(rel, connected=True) is None, find_sequence(rel, connected=False)[0]
+    (True, array([0, 2, 1]))
+    """
+    n = relations.n
+    blockers = _blockers(relations)
+    touching = _masks(relations.contact)
+    everything = (1 << n) - 1
+    seen: set[int] = set()
+    best = 1 if n else 0
+    complete = True
+    stack = [1 << k for k in reversed(range(n))]
+    while stack and best != everything:
+        mask = stack.pop()
+        if mask in seen:
+            continue
+        if len(seen) >= limit:
+            complete = False
+            break
+        seen.add(mask)
+        if mask.bit_count() > best.bit_count():
+            best = mask
+        near = 0
+        for j in _bits(mask):
+            near |= touching[j]
+        for k in reversed(_bits(near & ~mask)):
+            if _exit_direction(blockers, k, mask) >= 0:
+                stack.append(mask | 1 << k)
+    grown = True
+    while grown:
+        grown = False
+        for k in _bits(everything & ~best):
+            if _can_join(blockers, touching, k, best):
+                best |= 1 << k
+                grown = True
+    return tuple(_bits(best)), complete
+
+
 def ensure_feasible(relations: Relations, connected: bool = True) -> None:
     """Raise ``InfeasibleError`` naming the parts at fault when no feasible sequence exists.
 
     Three cases, in this order: parts that lock each other (``find_locked_parts``; the
     error's ``parts`` are their names); under the connected rule, a contact graph in several
-    groups (``parts``: every group but the largest); or, rarely, no disassembly that keeps
-    the rest connected (``parts`` empty).
+    groups (``parts``: every group but the largest); or no disassembly that keeps the rest
+    connected: then ``find_stuck_subassembly`` gives a largest sub-assembly that can be built
+    under the connected rule, and the message names the parts that cannot join it and, for
+    each direction, the placed parts each one hits coming in (``parts``: those parts and, for
+    each, a smallest set of placed parts that blocks every direction; in index order).
 
     Examples
     --------
@@ -324,7 +418,52 @@ def ensure_feasible(relations: Relations, connected: bool = True) -> None:
             parts=loose,
         )
     if find_sequence(relations, connected=True) is None:
+        built, complete = find_stuck_subassembly(relations)
+        placed = sum(1 << k for k in built)
+        blockers = _blockers(relations)
+        touching = _masks(relations.contact)
+        at_fault = 0
+        reasons = []
+        for k in range(relations.n):
+            if placed >> k & 1:
+                continue
+            at_fault |= 1 << k
+            if not touching[k] & placed:
+                reasons.append(f"{names[k]} touches none of them")
+                continue
+            # coming in along d, part k sweeps the way it would leave along opposite(d)
+            hits = [blockers[k][d ^ 1] & placed for d in range(6)]
+            at_fault |= _smallest_hitting_set(hits)
+            ways = "; ".join(
+                f"{DIRECTIONS[d]} hits {', '.join(names[j] for j in _bits(hit))}"
+                for d, hit in enumerate(hits)
+            )
+            reasons.append(f"{names[k]} cannot come in along any direction ({ways})")
+        which = "the largest" if complete else "the largest found"
         raise InfeasibleError(
-            "no connected assembly sequence: every order that keeps the placed parts touching "
-            "gets blocked (a sequence exists with the connected rule off)"
+            "no connected assembly sequence: keeping every part touching one placed before "
+            f"it, {which} sub-assembly that can be built has {len(built)} of the "
+            f"{relations.n} parts ({', '.join(names[k] for k in built)}) and none of the "
+            "others can join it: "
+            + "; ".join(reasons)
+            + ". A sequence exists with the connected rule off (PlanOptions(connected=False), "
+            "asgen plan --paper-rule)",
+            parts=tuple(names[k] for k in _bits(at_fault)),
         )
+
+
+def _smallest_hitting_set(sets: list[int]) -> int:
+    """Return a smallest mask meeting every non-empty mask of ``sets`` (greedy beyond 12 bits)."""
+    sets = [hit for hit in sets if hit]
+    pool = _bits(functools.reduce(operator.or_, sets, 0))
+    if len(pool) <= 12:
+        for size in range(1, len(pool) + 1):
+            for chosen in itertools.combinations(pool, size):
+                mask = sum(1 << j for j in chosen)
+                if all(hit & mask for hit in sets):
+                    return mask
+    mask = 0
+    while not all(hit & mask for hit in sets):
+        best = max(pool, key=lambda j: sum(1 for hit in sets if hit >> j & 1 and not hit & mask))
+        mask |= 1 << best
+    return mask
