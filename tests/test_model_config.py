@@ -222,3 +222,18 @@ def test_end_pieces_need_a_string_part(tmp_path: Path) -> None:
     _toml(tmp_path, '[parts.block]\nend_pieces = ["shell:0"]\n')
     with pytest.raises(ModelError, match=r"part 'block'.*only for string-like parts"):
         load_assembly(tmp_path)
+
+
+def test_clearance_tolerance_reaches_the_relations(tmp_path):
+    import trimesh
+
+    from asgen.model import load_assembly
+    from asgen.relations import compute_relations
+
+    trimesh.creation.box((10, 10, 10)).export(tmp_path / "a.stl")
+    (tmp_path / "asgen.toml").write_text("[tolerances]\nclearance = 0\n")
+    assembly = load_assembly(tmp_path)
+    assert assembly.clearance_limit == 0.0
+    assert compute_relations(assembly).clearance_limit == 0.0
+    (tmp_path / "asgen.toml").write_text("[tolerances]\nclearance = 0.7\n")
+    assert compute_relations(load_assembly(tmp_path)).clearance_limit == 0.7

@@ -112,9 +112,14 @@ def test_pin_in_blind_hole(clearance: float, contact_tolerance: float | None) ->
 
 
 def test_clearance_above_contact_tolerance_is_no_contact() -> None:
-    rel = compute_relations(pin_in_plate(clearance=0.05), RelationOptions(contact_tolerance=0.02))
+    """Without the clearance-fit rule; with it, the pin is an insertion (C = 8)."""
+    rel = compute_relations(
+        pin_in_plate(clearance=0.05), RelationOptions(contact_tolerance=0.02, clearance_limit=0)
+    )
     assert not rel.contact.any() and not rel.insertion.any()
     assert (rel.free[:, 1, 0] == bits("+z -z", DIRECTIONS)).all()
+    fit = compute_relations(pin_in_plate(clearance=0.05), RelationOptions(contact_tolerance=0.02))
+    assert fit.contact[1, 0] and fit.insertion[1, 0] and fit.C[1, 0] == 8
 
 
 def test_round_pin_turns_between_flat_walls() -> None:

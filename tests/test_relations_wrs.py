@@ -72,6 +72,31 @@ def test_mate_pairs_in_contact(wrs2020: tuple[Assembly, Relations]) -> None:
         assert wide.contact[_by_stem(wide, parent), _by_stem(wide, child)]
 
 
+def test_clearance_fit_washer_on_idler_pin(wrs2020: tuple[Assembly, Relations]) -> None:
+    """The clearance-fit rule (limit 2.7 mm here) adds exactly the washer on the pin.
+
+    pairwise_check.txt has four gaps above the contact tolerance and below the limit
+    (0.198 mm washer-pin, 0.20 washer-nut, 0.85 bearing-end cap, 1.8 panel-nut), the next
+    one at 8.3 mm. Only the washer surrounds a part: its 6.4 mm bore around the 6 mm pin.
+    """
+    assembly, rel = wrs2020
+    assert rel.contact_tolerance < 0.198 < 1.8 < 0.01 * assembly.scale() < 8.3
+    pin, washer = _by_stem(rel, "idler_pin"), _by_stem(rel, "m6_washer")
+    off = compute_relations(assembly, RelationOptions(clearance_limit=0))
+    added = [tuple(int(v) for v in k) for k in np.argwhere(np.triu(rel.contact & ~off.contact))]
+    assert added == [(min(pin, washer), max(pin, washer))]
+    assert not (off.contact & ~rel.contact).any()
+    assert rel.insertion[pin, washer] and not rel.insertion[washer, pin]
+    assert rel.insertion_axis[pin, washer] == rel.insertion_axis[pin, _by_stem(rel, "m6_nut")]
+    assert rel.C[pin, washer] == 8 and off.C[pin, washer] == 0
+    assert (rel.insertion & ~off.insertion).sum() == 1
+    others = np.ones((rel.n, rel.n), bool)
+    others[pin, washer] = others[washer, pin] = False
+    for name in ("C", "insertion", "insertion_axis"):
+        assert (getattr(rel, name)[others] == getattr(off, name)[others]).all(), name
+    assert (rel.free == off.free).all()
+
+
 def test_shaft_free_from_bearing_only_along_its_axis(wrs2020: tuple[Assembly, Relations]) -> None:
     _, rel = wrs2020
     shaft, bearing = _by_stem(rel, "shaft"), _by_stem(rel, "bearing")
@@ -90,7 +115,7 @@ def test_insertions(wrs2020: tuple[Assembly, Relations]) -> None:
     bearing, panel = _by_stem(rel, "bearing"), _by_stem(rel, "panel_bearing")
     assert rel.insertion[bearing, panel] and not rel.insertion[panel, bearing]
     pin = _by_stem(rel, "idler_pin")
-    for outer in ("idler_pulley", "m6_nut"):
+    for outer in ("idler_pulley", "m6_nut", "m6_washer"):
         assert rel.insertion[pin, _by_stem(rel, outer)]
     shaft = _by_stem(rel, "shaft")
     for outer in ("bearing_spacer", "output_pulley", "end_cap"):

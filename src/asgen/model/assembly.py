@@ -66,8 +66,9 @@ class Assembly:
         Length unit of the meshes (``"mm"`` unless ``asgen.toml`` says otherwise).
     up : str or None
         Up axis set by the user as a model axis (``"+y"``), or None to find it.
-    contact_tolerance, penetration_tolerance : float or None
-        Tolerances set by the user in model units, or None for the defaults.
+    contact_tolerance, penetration_tolerance, clearance_limit : float or None
+        Tolerances set by the user in model units (``asgen.toml`` ``[tolerances]`` contact,
+        penetration, clearance), or None for the defaults.
     source : str
         The path the assembly was read from.
     warnings : tuple of str
@@ -79,6 +80,7 @@ class Assembly:
     up: str | None = None
     contact_tolerance: float | None = None
     penetration_tolerance: float | None = None
+    clearance_limit: float | None = None
     source: str = ""
     warnings: tuple[str, ...] = field(default=())
 

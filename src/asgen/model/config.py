@@ -21,6 +21,7 @@ Schema (every value shown is an example, not the default)::
     [tolerances]              # in model units, >= 0; default: chosen by the relations stage
     contact = 0.1             # surfaces closer than this touch
     penetration = 0.05        # overlap allowed before a motion counts as blocked
+    clearance = 1.0           # a pin this loose in a hole still counts as inserted (0: off)
 
     [tessellation]            # STEP/IGES only
     linear_deflection = 0.05  # chord error in mm, > 0; default: 0.1 % of each part's
@@ -126,6 +127,7 @@ class ModelConfig:
     up: str | None = None
     contact_tolerance: float | None = None
     penetration_tolerance: float | None = None
+    clearance_limit: float | None = None
     linear_deflection: float | None = None
     angular_deflection: float | None = None
     exclude: tuple[str, ...] = ()
@@ -251,9 +253,10 @@ def _parse(data: dict[str, Any], where: str) -> ModelConfig:
             raise ModelError(f"{where}: exclude has an empty pattern")
 
     tol = _table(data.get("tolerances", {}), "tolerances", where)
-    _check_keys(tol, ("contact", "penetration"), "tolerances.", where)
+    _check_keys(tol, ("contact", "penetration", "clearance"), "tolerances.", where)
     contact = _number(tol.get("contact"), "tolerances.contact", where, low=0.0)
     penetration = _number(tol.get("penetration"), "tolerances.penetration", where, low=0.0)
+    clearance = _number(tol.get("clearance"), "tolerances.clearance", where, low=0.0)
 
     tes = _table(data.get("tessellation", {}), "tessellation", where)
     _check_keys(tes, ("linear_deflection", "angular_deflection"), "tessellation.", where)
@@ -292,6 +295,7 @@ def _parse(data: dict[str, Any], where: str) -> ModelConfig:
         up=up,
         contact_tolerance=contact,
         penetration_tolerance=penetration,
+        clearance_limit=clearance,
         linear_deflection=linear,
         angular_deflection=angular,
         exclude=exclude,

@@ -108,6 +108,7 @@ def load_assembly(path: str | Path, config: ModelConfig | None = None) -> Assemb
         up=config.up,
         contact_tolerance=config.contact_tolerance,
         penetration_tolerance=config.penetration_tolerance,
+        clearance_limit=config.clearance_limit,
         source=str(path),
         warnings=tuple(warnings),
     )

@@ -6,6 +6,8 @@ Stages (their seconds go to ``Relations.timings``):
     The up axis (options, then ``Assembly.up``, then the widest stable pose).
 ``prepare``
     Per part: a ray scene, surface samples, inward offsets (``geometry.prepare_part``).
+    Two parts with the same surface (a part exported twice) are refused
+    (``find_duplicates``).
 ``contact``
     Pairs whose boxes come within the contact tolerance: contact points with their own
     facet normals, the centroid, the overlap depth (``contact.find_contact_prepared``).
@@ -20,7 +22,10 @@ Stages (their seconds go to ``Relations.timings``):
     The three positive directions swept, pairs pruned by swept boxes, the negative directions
     by transpose (``free.free_matrix``).
 ``cfree``
-    The 12 motions from the contact normals, upper triangle, ``C = 12 - sum cfree``.
+    First the clearance fits (``find_clearance_fits``): pairs blocked across an axis by the
+    sweeps and free along it, whose contact found with the clearance limit as the
+    tolerance makes them an insertion, join the contacts with that patch. Then the 12
+    motions from the contact normals, upper triangle, ``C = 12 - sum cfree``.
 ``insertion``
     Peg-in-hole pairs and their axes (``motions.insertion_axis``).
 """
@@ -34,7 +39,7 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from asgen.errors import RelationsError
+from asgen.errors import ModelError, RelationsError
 from asgen.model.assembly import Assembly
 from asgen.relations.contact import ContactPatch, carve_overlap, find_contact_prepared
 from asgen.relations.deformable import (
@@ -124,6 +129,7 @@ def compute_relations(
         assembly.contact_tolerance,
         assembly.penetration_tolerance,
         area=float(sum(m.area for m in meshes)),
+        clearance=assembly.clearance_limit,
     )
     report("frame", 1, 1)
     lap("frame")
@@ -138,6 +144,13 @@ def compute_relations(
     for k, mesh in enumerate(meshes):
         parts.append(prepare_part(mesh, tol.spacing, rng))
         report("prepare", k + 1, n)
+    duplicate = find_duplicates(parts, tol)
+    if duplicate is not None:
+        i, j = duplicate
+        raise ModelError(
+            f"parts {names[i]!r} and {names[j]!r} occupy the same space: the model has a "
+            "part twice? Leave one of them out"
+        )
     lap("prepare")
 
     patches = find_contacts(parts, tol, lambda done, total: report("contact", done, total))
@@ -178,6 +191,15 @@ def compute_relations(
     )
     lap("free")
 
+    ring = np.array([kind == "ring" for kind in assembly.kinds])
+    fits = find_clearance_fits(parts, motion_patches, free, tol, axes, ring)
+    for (i, j), patch in fits.items():
+        contact[i, j] = contact[j, i] = True
+        centroid[i, j] = centroid[j, i] = patch.centroid
+        motion_patches[(i, j)] = patch
+        if (i, j) not in patches:
+            patches[(i, j)] = patch
+
     cfree = np.ones((12, n, n), bool)
     flip = np.arange(12) ^ 1
     for k, ((i, j), patch) in enumerate(sorted(motion_patches.items())):
@@ -201,7 +223,6 @@ def compute_relations(
         elif sense < 0:
             insertion[j, i], axis[j, i] = True, found
         report("insertion", k + 1, len(patches))
-    ring = np.array([kind == "ring" for kind in assembly.kinds])
     insertion[ring, :] = insertion[:, ring] = False
     axis[~insertion] = -1
     lap("insertion")
@@ -220,6 +241,7 @@ def compute_relations(
         overlap=overlap,
         contact_tolerance=tol.contact,
         penetration_tolerance=tol.penetration,
+        clearance_limit=tol.clearance,
         units=assembly.units,
         deformations=deformations,
         warnings=tuple(warnings),
@@ -263,6 +285,125 @@ def find_contacts(
         if progress is not None:
             progress(k + 1, len(candidates))
     return patches
+
+
+def find_clearance_fits(
+    parts: list[PartGeometry],
+    patches: dict[tuple[int, int], ContactPatch],
+    free: npt.NDArray[np.bool_],
+    tol: Tolerances,
+    axes: npt.NDArray[np.float64],
+    excluded: npt.NDArray[np.bool_] | None = None,
+) -> dict[tuple[int, int], ContactPatch]:
+    """Pairs that are a clearance fit: an insertion with a real gap (``clearance_limit``).
+
+    A pair ``i < j`` is a candidate when its boxes come within the clearance limit, it is
+    not already an insertion on its own contact patch, and for some assembly axis ``k``
+    the sweeps block the four translations across ``k`` (``free``) and let one sense along
+    ``k`` go. Its contact is found again with the clearance limit as the tolerance, and
+    the pair is a clearance fit when ``motions.insertion_axis`` finds an insertion on that
+    patch along an axis whose four lateral translations the sweeps block. Pairs merely
+    near each other (stacked with a gap, side by side) can slide apart across every axis
+    and are never candidates.
+
+    Parameters
+    ----------
+    parts : list of PartGeometry
+        The prepared parts.
+    patches : dict
+        ``{(i, j): ContactPatch}`` of the pairs in contact (the patches the motions use).
+    free : (6, n, n) bool
+        The interference-free matrix.
+    tol : Tolerances
+        The clearance limit (0: no clearance fits), overlap limit, angle tolerance.
+    axes : (3, 3) float
+        Rows: the assembly x, y, z axes in model coordinates.
+    excluded : (n,) bool or None
+        Parts that take no part (rings, whose insertions are zero). Pairs that
+        interpenetrate (``ContactPatch.buried``) keep their relations too.
+
+    Returns
+    -------
+    dict
+        ``{(i, j): ContactPatch}``: the clearance patch of each fit (normals from i into j).
+    """
+    n = len(parts)
+    if n < 2 or tol.clearance <= 0:
+        return {}
+    bounds = np.array([p.bounds for p in parts])
+    near = np.triu(_boxes_near(bounds, tol.clearance), 1)
+    if excluded is not None:
+        near[excluded, :] = near[:, excluded] = False
+    angle = float(np.degrees(np.arcsin(tol.sin_angle)))
+    fits: dict[tuple[int, int], ContactPatch] = {}
+    for i, j in np.argwhere(near):
+        pair = (int(i), int(j))
+        moves = free[:, i, j]
+        candidate = [
+            k
+            for k in range(3)
+            if not moves[[d for d in range(6) if d // 2 != k]].any()
+            and moves[[2 * k, 2 * k + 1]].any()
+        ]
+        if not candidate:
+            continue
+        if pair in patches:
+            patch = patches[pair]
+            if patch.buried:
+                continue
+            flags = constraint_free(patch, axes, tol.sin_angle)
+            if insertion_axis(patch, flags, moves, axes, tol.sin_angle)[1] != 0:
+                continue
+        found = find_contact_prepared(parts[i], parts[j], tol.clearance, tol.overlap_limit, angle)
+        if found is None or found.buried:
+            continue
+        flags = constraint_free(found, axes, tol.sin_angle)
+        k, sense = insertion_axis(found, flags, moves, axes, tol.sin_angle)
+        if sense != 0 and k in candidate:
+            if pair in patches:  # keep the overlap of the assembled pose
+                found = dataclasses.replace(found, depth=patches[pair].depth)
+            fits[pair] = found
+    return fits
+
+
+def find_duplicates(parts: list[PartGeometry], tol: Tolerances) -> tuple[int, int] | None:
+    """Return the first pair ``(i, j)`` of parts with the same surface, or None.
+
+    Two parts have the same surface when their boxes agree within the contact tolerance
+    and every surface sample of each (face centres and random samples, at most 2000) has
+    a facet of the other within the contact tolerance, facing the same way. A part
+    exported twice is read as two parts that neither touch nor block each other (their
+    faces coincide), so the model is refused instead.
+    """
+    n = len(parts)
+    if n < 2:
+        return None
+    bounds = np.array([p.bounds for p in parts]).reshape(n, 6)
+    same = np.abs(bounds[:, None] - bounds[None]).max(axis=2) <= tol.contact
+    for i, j in np.argwhere(np.triu(same, 1)):
+        if _on_surface(parts[i], parts[j], tol) and _on_surface(parts[j], parts[i], tol):
+            return int(i), int(j)
+    return None
+
+
+def _on_surface(a: PartGeometry, b: PartGeometry, tol: Tolerances) -> bool:
+    """Whether (nearly) every sample of a lies on a facet of b facing the same way."""
+    points, normals = a.surface_samples()
+    if len(points) > 2000:
+        pick = np.linspace(0, len(points) - 1, 2000).astype(np.int64)
+        points, normals = points[pick], normals[pick]
+    live = np.linalg.norm(normals, axis=1) > 0
+    points, normals = points[live], normals[live]
+    if len(points) == 0:
+        return False
+    reach = max(tol.contact, 1e-9)
+    tri, _ = b.scene.first_hit(points + normals * reach, -normals, 2 * reach)
+    hit = tri >= 0
+    aligned = np.zeros(len(points), bool)
+    aligned[hit] = np.einsum("ij,ij->i", b.face_normals[tri[hit]], normals[hit]) > np.sqrt(
+        1 - tol.sin_angle**2
+    )
+    return bool(aligned.mean() >= 0.99)
 
 
 def carve_buried(

@@ -81,6 +81,7 @@ def relations_to_dict(rel: Relations) -> dict[str, Any]:
         "tolerances": {
             "contact": _round(rel.contact_tolerance),
             "penetration": _round(rel.penetration_tolerance),
+            "clearance": _round(rel.clearance_limit),
         },
         "free": {label: _bits(rel.free[d]) for d, label in enumerate(DIRECTIONS)},
         "contact": _bits(rel.contact),
@@ -255,7 +256,7 @@ def relations_from_dict(data: Any) -> Relations:
         overlap[i, j] = overlap[j, i] = depth
     tolerances = _optional(data, "tolerances", dict, {})
     lengths = {}
-    for key in ("contact", "penetration"):
+    for key in ("contact", "penetration", "clearance"):
         value = tolerances.get(key, 0.0)
         if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
             raise RelationsError(f"tolerances.{key} must be a number >= 0, got {value!r}")
@@ -296,6 +297,7 @@ def relations_from_dict(data: Any) -> Relations:
         overlap=overlap,
         contact_tolerance=lengths["contact"],
         penetration_tolerance=lengths["penetration"],
+        clearance_limit=lengths["clearance"],
         units=str(data.get("units", "mm")),
         deformations=tuple(deformations),
         warnings=tuple(str(w) for w in _optional(data, "warnings", list, [])),

@@ -19,6 +19,8 @@ CONTACT_FRACTION = 5e-4
 PENETRATION_FRACTION = 4e-4
 #: Default largest overlap in the assembled pose that is still read as a contact, as a fraction.
 OVERLAP_FRACTION = 1e-2
+#: Default clearance limit (see ``RelationOptions.clearance_limit``), as a fraction.
+CLEARANCE_FRACTION = 1e-2
 #: Default sample spacing on part surfaces, as a fraction of the diagonal.
 SPACING_FRACTION = 1 / 300
 #: The default spacing is widened so that all parts together get at most this many samples.
@@ -50,6 +52,25 @@ class RelationOptions:
         Deepest overlap in the assembled pose that is read as "in contact" (placement
         errors, press fits, threads drawn at nominal size). Default ``1e-2`` of the
         diagonal (2.7 mm for the WRS model, whose deepest overlap is 1.6 mm).
+    clearance_limit : float or None
+        The clearance-fit rule: a pin in a hole drawn with a real clearance (a bolt in its
+        clearance hole, a washer on a pin) is an insertion although its surfaces are
+        farther apart than the contact tolerance. A pair whose gap is at most this, that
+        is not already an insertion, and that is blocked by the sweeps (``free``) in the
+        four translations across an axis but free along it in at least one sense, has its
+        contact found again with this length as the tolerance; when the insertion criterion
+        holds on that clearance patch (the four lateral motions blocked, a motion along the
+        axis free, the inner part found by the normals), the pair is in contact, is an
+        insertion, and its centroid, ``cfree`` and ``C`` come from the clearance patch (a
+        pin in a clearance hole gets C = 8, as a line-to-line one). Pairs that are merely
+        near (stacked with a gap, side by side) stay apart: the sweeps let them slide
+        across. Default ``1e-2`` of the diagonal (2.7 mm for the WRS model, 0.9 mm for a
+        90 mm model), as the overlap limit: room for radial clearances of bolts and pins up
+        to M12 coarse holes on a model of 250 mm. The WRS data (pairwise_check.txt) has
+        gaps of 0.198 mm (washer on the idler pin: becomes an insertion), 0.20 mm
+        (washer-nut, stacked), 0.85 mm (bearing-end cap, stacked), 1.8 mm (panel-nut),
+        then none below 8.3 mm; only the washer surrounds a part laterally. 0 switches the
+        rule off.
     up : str or None
         The model axis that points up (``"+y"``); None takes ``Assembly.up``, and if
         that is None too, the stable pose with the widest bottom face.
@@ -80,6 +101,7 @@ class RelationOptions:
     contact_tolerance: float | None = None
     penetration_tolerance: float | None = None
     overlap_limit: float | None = None
+    clearance_limit: float | None = None
     up: str | None = None
     sample_spacing: float | None = None
     angle_tolerance: float = 12.0
@@ -91,6 +113,7 @@ class RelationOptions:
             "contact_tolerance",
             "penetration_tolerance",
             "overlap_limit",
+            "clearance_limit",
             "sample_spacing",
         ):
             value = getattr(self, name)
@@ -139,6 +162,9 @@ class Tolerances:
     ----------
     contact, penetration, overlap_limit, spacing : float
         See ``RelationOptions``.
+    clearance : float
+        The clearance limit (``RelationOptions.clearance_limit``), at least ``contact``
+        (or 0: no clearance fits).
     sin_angle : float
         Sine of the angle tolerance.
     """
@@ -148,6 +174,7 @@ class Tolerances:
     overlap_limit: float
     spacing: float
     sin_angle: float
+    clearance: float = 0.0
 
 
 def resolve_tolerances(
@@ -156,10 +183,11 @@ def resolve_tolerances(
     contact: float | None = None,
     penetration: float | None = None,
     area: float = 0.0,
+    clearance: float | None = None,
 ) -> Tolerances:
     """Turn options into lengths for a model whose bounding-box diagonal is ``scale``.
 
-    ``contact`` and ``penetration`` are the assembly's own settings (``asgen.toml``),
+    ``contact``, ``penetration`` and ``clearance`` are the assembly's own settings (``asgen.toml``),
     used when the options leave them None; ``area`` is the parts' total surface area, which
     widens the default sample spacing to keep within ``SAMPLE_BUDGET`` samples.
     """
@@ -169,8 +197,10 @@ def resolve_tolerances(
     def pick(*values: float | None) -> float:
         return next(float(v) for v in values if v is not None)
 
+    contact_length = pick(options.contact_tolerance, contact, CONTACT_FRACTION * scale)
+    clearance = pick(options.clearance_limit, clearance, CLEARANCE_FRACTION * scale)
     return Tolerances(
-        contact=pick(options.contact_tolerance, contact, CONTACT_FRACTION * scale),
+        contact=contact_length,
         penetration=pick(options.penetration_tolerance, penetration, PENETRATION_FRACTION * scale),
         overlap_limit=pick(options.overlap_limit, OVERLAP_FRACTION * scale),
         spacing=pick(
@@ -178,4 +208,5 @@ def resolve_tolerances(
             max(SPACING_FRACTION * scale, math.sqrt(max(area, 0.0) / SAMPLE_BUDGET)),
         ),
         sin_angle=math.sin(math.radians(options.angle_tolerance)),
+        clearance=max(clearance, contact_length) if clearance > 0 else 0.0,
     )

@@ -126,8 +126,8 @@ class Relations:
         Centroid of the contact surface in model coordinates, NaN where not in contact.
     overlap : (n, n) float
         Depth by which the pair overlaps in the assembled pose (0 where it does not).
-    contact_tolerance, penetration_tolerance : float
-        The tolerances used, in model units.
+    contact_tolerance, penetration_tolerance, clearance_limit : float
+        The tolerances used, in model units (``clearance_limit`` 0: no clearance fits).
     units : str
         Model length unit.
     deformations : tuple of Deformation
@@ -151,6 +151,7 @@ class Relations:
     overlap: npt.NDArray[np.float64]
     contact_tolerance: float = 0.0
     penetration_tolerance: float = 0.0
+    clearance_limit: float = 0.0
     units: str = "mm"
     deformations: tuple[Deformation, ...] = ()
     warnings: tuple[str, ...] = ()
