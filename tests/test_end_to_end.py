@@ -46,8 +46,10 @@ def test_demo_plans_the_belt_drive_with_the_belt_as_a_ring(
     plan_file = json.loads((out / "plan.json").read_text())
     relations = json.loads((out / "relations.json").read_text())
     assert plan_file["format"] == "asgen.plan/1" and relations["format"] == "asgen.relations/1"
-    kinds = {p["name"]: p["kind"] for p in plan_file["model"]["parts"]}
-    assert kinds["06_belt"] == "ring" and kinds["07_bearing"] == "rigid"
+    parts = {p["name"]: p for p in plan_file["model"]["parts"]}
+    assert parts["06_belt"]["kind"] == "ring" and parts["07_bearing"]["kind"] == "rigid"
+    assert parts["06_belt"]["kind_source"] == "name" and parts["06_belt"]["factor"] > 1
+    assert "kind_source" not in parts["07_bearing"]
     (belt,) = relations["deformations"]
     assert belt["part"] == "06_belt" and belt["kind_source"] == "name"
     assert belt["factor"] is not None and belt["factor"] > 1  # stretched over the flanges

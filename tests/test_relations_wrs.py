@@ -53,7 +53,9 @@ def test_identities_and_frame(wrs2020: tuple[Assembly, Relations]) -> None:
     _, rel = wrs2020
     check_identities(rel)
     assert rel.frame.up == "+y"
-    assert rel.contact_tolerance == pytest.approx(0.136, abs=0.001)
+    # The default sits in the data's gap: fits drawn as touching are at most 0.041 mm apart,
+    # the real clearances start at 0.198 mm (.meta/pairwise_check.txt).
+    assert 0.041 < rel.contact_tolerance < 0.198
 
 
 def test_mate_pairs_in_contact(wrs2020: tuple[Assembly, Relations]) -> None:

@@ -106,18 +106,25 @@ def _print_warnings(warnings: tuple[str, ...], limit: int = 12) -> None:
         err.print(f"[yellow]warning:[/] ... and {len(warnings) - limit} more (see the JSON output)")
 
 
+Up = Annotated[
+    str | None,
+    typer.Option(
+        help="The model axis that points up (+x..-z); found from the shape when not given."
+    ),
+]
+ContactTolerance = Annotated[
+    float | None, typer.Option(help="Contact distance in model units (default: from the size).")
+]
+
+
 @app.command()
 def relations(
     model: Annotated[Path, typer.Argument(help="A folder of part meshes, or one CAD file.")],
     output: Annotated[
         Path, typer.Option("-o", "--output", help="Where to write relations.json.")
     ] = Path("relations.json"),
-    up: Annotated[
-        str | None, typer.Option(help="Up axis of the model (+x..-z); found when not given.")
-    ] = None,
-    contact_tolerance: Annotated[
-        float | None, typer.Option(help="Contact distance in model units.")
-    ] = None,
+    up: Up = None,
+    contact_tolerance: ContactTolerance = None,
 ) -> None:
     """Compute the part-pair relations of MODEL and write relations.json."""
     from asgen.model import load_assembly
@@ -201,23 +208,33 @@ PaperRule = Annotated[
 ]
 
 
-def _relations_of(model: Path, progress: ProgressCallback) -> Relations:
+def _relations_of(
+    model: Path,
+    progress: ProgressCallback,
+    up: str | None = None,
+    contact_tolerance: float | None = None,
+) -> Relations:
     """Read ``model`` as relations.json, or load the CAD model and compute its relations."""
     from asgen.relations.io import read_relations
 
     if model.suffix.lower() == ".json":
         return read_relations(model)
     from asgen.model import load_assembly
-    from asgen.relations import compute_relations
+    from asgen.relations import RelationOptions, compute_relations
 
     assembly = load_assembly(model)
-    rel = compute_relations(assembly, progress=progress)
+    options = RelationOptions(up=up, contact_tolerance=contact_tolerance)
+    rel = compute_relations(assembly, options, progress=progress)
     _print_warnings(assembly.warnings + rel.warnings)
     return rel
 
 
 def _plan_and_write(
-    model: Path, output: Path, options: PlanOptions, title: str | None = None
+    model: Path,
+    output: Path,
+    options: PlanOptions,
+    up: str | None = None,
+    contact_tolerance: float | None = None,
 ) -> None:
     from asgen.planning.io import dumps_plan
     from asgen.planning.plan import plan
@@ -225,24 +242,22 @@ def _plan_and_write(
 
     start = time.perf_counter()
     with progress_bar() as progress:
-        rel = _relations_of(model, progress)
+        rel = _relations_of(model, progress, up, contact_tolerance)
         relations_seconds = time.perf_counter() - start
         front = plan(rel, options, progress=progress)
     plan_text = dumps_plan(front, rel)
     write_files(
         {output / "relations.json": relations_to_json(rel), output / "plan.json": plan_text}
     )
-    _print_front(rel, front, relations_seconds, time.perf_counter() - start, title)
+    _print_front(rel, front, relations_seconds, time.perf_counter() - start)
     out.print(f"wrote {output / 'plan.json'} and {output / 'relations.json'}")
 
 
-def _print_front(
-    rel: Relations, front: Front, relations_seconds: float, seconds: float, title: str | None
-) -> None:
+def _print_front(rel: Relations, front: Front, relations_seconds: float, seconds: float) -> None:
     from asgen.directions import DIRECTIONS
 
     best = front.best_plan
-    table = Table(title=title or "best plan (highest Fitness 1 + Fitness 2)")
+    table = Table(title="best plan (highest Fitness 1 + Fitness 2)")
     table.add_column("step", justify="right")
     table.add_column("part", no_wrap=True, min_width=max(map(len, rel.names)))
     table.add_column("direction")
@@ -340,10 +355,12 @@ def plan_command(
     generations: Generations = 100,
     population: Population = None,
     paper_rule: PaperRule = False,
+    up: Up = None,
+    contact_tolerance: ContactTolerance = None,
 ) -> None:
     """Plan Pareto-optimal assembly sequences of MODEL; write OUT/plan.json and relations.json."""
     options = _plan_options(seed, runs, generations, population, paper_rule)
-    _plan_and_write(model, output, options)
+    _plan_and_write(model, output, options, up, contact_tolerance)
 
 
 @app.command()

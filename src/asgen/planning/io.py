@@ -112,6 +112,20 @@ def _number(value: float) -> float | int:
     return float(value)
 
 
+def _part_dict(relations: Relations, k: int) -> dict[str, Any]:
+    """Return an entry of ``model.parts``: name, kind, and what was done to a deformable part."""
+    entry: dict[str, Any] = {"name": relations.names[k], "kind": relations.kinds[k]}
+    for d in relations.deformations:
+        if d.part == relations.names[k]:
+            entry["kind_source"] = d.kind_source
+            if d.kind == "ring":
+                entry["factor"] = d.factor
+                entry["freed"] = list(d.freed)
+            if d.end_pieces:
+                entry["end_pieces"] = list(d.end_pieces)
+    return entry
+
+
 def plan_to_dict(front: Front, relations: Relations) -> dict[str, Any]:
     """Return the ``plan.json`` document of a front as plain JSON data.
 
@@ -165,7 +179,7 @@ def plan_to_dict(front: Front, relations: Relations) -> dict[str, Any]:
         "format": FORMAT,
         "definitions": DEFINITIONS,
         "model": {
-            "parts": [{"name": a, "kind": k} for a, k in zip(names, relations.kinds, strict=True)],
+            "parts": [_part_dict(relations, k) for k in range(relations.n)],
             "units": relations.units,
         },
         "frame": {
