@@ -98,12 +98,20 @@ def write_files(files: dict[Path, str]) -> None:
                 os.unlink(temporary)
 
 
-def _print_warnings(warnings: tuple[str, ...], limit: int = 12) -> None:
+def _print_warnings(warnings: tuple[str, ...], limit: int = 4) -> None:
+    """Print the first warnings; all of them are kept in relations.json ("warnings")."""
     warnings = tuple(dict.fromkeys(warnings))  # the loader and the relations may both say it
     for line in warnings[:limit]:
         err.print(Text.assemble(("warning: ", "yellow"), line), soft_wrap=True)
     if len(warnings) > limit:
-        err.print(f"[yellow]warning:[/] ... and {len(warnings) - limit} more (see the JSON output)")
+        err.print(
+            Text.assemble(
+                ("warning: ", "yellow"),
+                f'... and {len(warnings) - limit} more, all listed under "warnings" in '
+                "relations.json",
+            ),
+            soft_wrap=True,
+        )
 
 
 Up = Annotated[
