@@ -2,7 +2,23 @@
 
 from __future__ import annotations
 
+import dataclasses
+
+import numpy as np
+
 from asgen.relations.values import Relations
+
+
+def random_precedence(rel: Relations, rng: np.random.Generator, rate: float = 0.25) -> Relations:
+    """``rel`` with random precedence pairs added: each pair consistent with one random
+    ranking of the parts (so no cycle) with probability ``rate``; at least one pair."""
+    n = rel.n
+    rank = rng.permutation(n)
+    before = (rank[:, None] < rank[None, :]) & (rng.random((n, n)) < rate)
+    if n > 1 and not before.any():
+        first, second = np.argsort(rank)[:2]
+        before[first, second] = True
+    return dataclasses.replace(rel, precedence=before, precedence_why=())
 
 
 def scalar_evaluation(rel: Relations, order, dirs, connected: bool):
@@ -16,6 +32,10 @@ def scalar_evaluation(rel: Relations, order, dirs, connected: bool):
         if connected and k > 0 and not any(rel.contact[order[k], order[j]] for j in range(k)):
             feasible = False
     position = {part: k for k, part in enumerate(order)}
+    for a in range(n):
+        for b in range(n):
+            if rel.precedence[a, b] and position[a] > position[b]:
+                feasible = False
     alpha = beta = 0
     for i in range(n):
         for j in range(n):

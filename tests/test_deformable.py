@@ -190,6 +190,9 @@ def test_o_ring_in_a_bore_contracts_to_leave(groove: float) -> None:
     assert expected - RingSearchOptions().resolution - 0.004 <= info.factor <= expected + 0.004
     assert info.freed == ("+z", "-z")
     assert free_of(rel, "o_ring", "sleeve") == ALONG_Z
+    # the sleeve cages the unscaled ring: it must come first
+    assert rel.precedence.tolist() == [[False, True], [False, False]]
+    assert "assembled after sleeve" in info.note
 
 
 def test_a_ring_no_factor_frees_is_reported() -> None:
@@ -203,6 +206,7 @@ def test_a_ring_no_factor_frees_is_reported() -> None:
     assert "'shaft'" in info.note
     assert any("'o_ring'" in w and "no radial scale factor" in w for w in rel.warnings)
     assert free_of(rel, "o_ring", "shaft") == ALL_BLOCKED  # its assembled shape, caged
+    assert not rel.precedence.any()  # no factor: no precedence
 
 
 def test_a_ring_free_as_it_is_is_not_scaled() -> None:

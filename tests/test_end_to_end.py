@@ -59,6 +59,22 @@ def test_demo_plans_the_belt_drive_with_the_belt_as_a_ring(
     assert "06_belt" in result.stdout and "hypervolume" in result.stdout
 
 
+def test_demo_puts_the_belt_on_after_its_pulleys(
+    demo_run: tuple[Path, subprocess.CompletedProcess[str]],
+) -> None:
+    """A robot cannot hold the belt stretched while a pulley is pushed through it."""
+    out, result = demo_run
+    assert result.returncode == 0, result.stderr
+    relations = json.loads((out / "relations.json").read_text())
+    pulleys = {"05_motor_pulley", "11_output_pulley", "13_idler_pulley"}
+    assert {p["before"] for p in relations["precedence"] if p["after"] == "06_belt"} == pulleys
+    plans = json.loads((out / "plan.json").read_text())["plans"]
+    assert plans
+    for p in plans:
+        order = [step["part"] for step in p["steps"]]
+        assert all(order.index(pulley) < order.index("06_belt") for pulley in pulleys), order
+
+
 def test_every_demo_plan_passes_asgen_check(
     demo_run: tuple[Path, subprocess.CompletedProcess[str]],
 ) -> None:
@@ -126,3 +142,22 @@ def test_generated_drive_units_plan_with_fully_feasible_fronts(ring: str | None)
         # Case Study 3: every chromosome of every final population is feasible
         population = front.options.population_for(rel.n)
         assert [int(h.feasible[-1]) for h in front.history] == [population] * len(front.history)
+
+
+def test_check_says_the_belt_must_wait_for_its_pulleys(
+    demo_run: tuple[Path, subprocess.CompletedProcess[str]],
+) -> None:
+    out, result = demo_run
+    assert result.returncode == 0, result.stderr
+    plan_file = json.loads((out / "plan.json").read_text())
+    steps = plan_file["plans"][plan_file["best"]]["steps"]
+    belt = next(s for s in steps if s["part"] == "06_belt")
+    early = [steps[0], belt] + [s for s in steps[1:] if s["part"] != "06_belt"]
+    (out / "belt_early.txt").write_text("".join(f"{s['part']} {s['direction']}\n" for s in early))
+    checked = asgen("check", out / "relations.json", out / "belt_early.txt", cwd=out)
+    assert checked.returncode == 1, checked.stdout
+    lines = checked.stdout.splitlines()
+    at = next(k for k, line in enumerate(lines) if "06_belt" in line)
+    cell = " ".join(lines[at : at + 3])  # the "blocked by" cell may wrap onto the next lines
+    assert "must come after" in cell
+    assert all(p in cell for p in ("05_motor_pulley", "11_output_pulley"))

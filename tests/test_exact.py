@@ -18,7 +18,7 @@ from asgen.planning.exact import (
 )
 from asgen.relations.values import Relations
 from asgen.synth.relations import lock_parts, random_relations
-from reference import scalar_evaluation
+from reference import random_precedence, scalar_evaluation
 
 
 def scalar_fitness(rel: Relations, order, dirs, connected):
@@ -48,7 +48,7 @@ def brute_front(rel: Relations, connected: bool) -> set[tuple[int, int]]:
                 if value is None:
                     if n <= 4:
                         continue
-                    break  # n > 4: every tuple here is free, so it fails only by contact
+                    break  # n > 4: every tuple here is free: it fails by contact or precedence
                 r = sum(map(operator.ne, dirs[1:], dirs[:-1]))
                 base = (value[0] + r, value[1])
             r = sum(map(operator.ne, dirs[1:], dirs[:-1]))
@@ -72,16 +72,22 @@ def dense_relations(n: int, rng: np.random.Generator) -> Relations:
     return Relations.from_matrices([f"p{i}" for i in range(n)], free, C, ins)
 
 
-CASES = [("synth", n, seed) for n in (3, 4, 5, 6) for seed in range(3)] + [
-    ("dense", n, seed) for n in (3, 4, 5, 6) for seed in range(3)
-]
+CASES = (
+    [("synth", n, seed) for n in (3, 4, 5, 6) for seed in range(3)]
+    + [("dense", n, seed) for n in (3, 4, 5, 6) for seed in range(3)]
+    + [("synth+precedence", n, seed) for n in (3, 4, 5, 6) for seed in range(3)]
+    + [("dense+precedence", n, seed) for n in (3, 4, 5, 6) for seed in range(3)]
+)
 
 
 @pytest.mark.parametrize(("kind", "n", "seed"), CASES)
 @pytest.mark.parametrize("connected", [True, False])
 def test_exact_front_equals_brute_force(kind, n, seed, connected):
     rng = np.random.default_rng(seed)
-    rel = random_relations(n, rng) if kind == "synth" else dense_relations(n, rng)
+    rel = random_relations(n, rng) if kind.startswith("synth") else dense_relations(n, rng)
+    if kind.endswith("+precedence"):
+        rel = random_precedence(rel, rng, rate=0.3)
+        assert rel.precedence.any()
     front = exact_front(rel, connected=connected)
     expected = brute_front(rel, connected)
     assert {tuple(int(v) for v in p) for p in front.points} == expected
@@ -165,6 +171,7 @@ def feasible_subsets_brute(rel: Relations, connected: bool) -> int:
             count += any(
                 all(
                     any(rel.free[d, order[k], list(order[:k])].all() for d in range(6))
+                    and set(np.flatnonzero(rel.precedence[:, order[k]])) <= set(order[:k])
                     and (not connected or k == 0 or rel.contact[order[k], list(order[:k])].any())
                     for k in range(size)
                 )
@@ -177,6 +184,8 @@ def feasible_subsets_brute(rel: Relations, connected: bool) -> int:
 @pytest.mark.parametrize("connected", [True, False])
 def test_state_count_equals_feasible_subsets(seed, connected):
     rel = dense_relations(6, np.random.default_rng(50 + seed))
+    if seed % 2:
+        rel = random_precedence(rel, np.random.default_rng(seed), rate=0.3)
     expected = feasible_subsets_brute(rel, connected)
     assert count_subassemblies(rel, connected) == expected
     assert count_subassemblies(rel, connected, limit=3) > 3 or expected <= 3

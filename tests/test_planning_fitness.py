@@ -11,7 +11,7 @@ from asgen.errors import PlanError
 from asgen.planning.fitness import evaluate, fewest_changes, order_terms, reference_point
 from asgen.planning.population import initial_population
 from asgen.relations.values import Relations
-from reference import scalar_evaluation
+from reference import random_precedence, scalar_evaluation
 
 X_POS, X_NEG, Y_POS, Y_NEG, Z_POS, Z_NEG = range(6)
 
@@ -121,6 +121,8 @@ def test_vectorised_equals_scalar_definition(connected):
     for trial in range(60):
         n = int(rng.integers(1, 8))
         rel = random_relations_matrix(n, rng)
+        if trial % 2:
+            rel = random_precedence(rel, rng)
         p = 12
         random_orders = np.array([rng.permutation(n) for _ in range(p)])
         random_dirs = rng.integers(0, 6, (p, n))

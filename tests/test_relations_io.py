@@ -21,7 +21,7 @@ from asgen.relations.io import (
 from assemblies import pin_in_plate
 from conftest import real_model
 
-ARRAYS = ("free", "contact", "cfree", "C", "insertion", "insertion_axis")
+ARRAYS = ("free", "contact", "cfree", "C", "insertion", "insertion_axis", "precedence")
 
 
 def assert_same(a: Relations, b: Relations) -> None:
@@ -32,6 +32,8 @@ def assert_same(a: Relations, b: Relations) -> None:
     assert np.allclose(a.contact_centroid, b.contact_centroid, equal_nan=True, rtol=1e-5)
     assert np.allclose(a.overlap, b.overlap, rtol=1e-5)
     assert a.deformations == b.deformations and a.warnings == b.warnings
+    pairs = [(int(i), int(j)) for i, j in np.argwhere(a.precedence)]
+    assert [a.why(*pair) for pair in pairs] == [b.why(*pair) for pair in pairs]
 
 
 @pytest.fixture(scope="module")
@@ -48,6 +50,66 @@ def test_real_model_round_trips_exactly(belt_drive: Relations, tmp_path: Path) -
     assert data["format"] == "asgen.relations/1"
     assert data["frame"]["up"] == "+y"
     assert data["frame"]["direction_vectors_model"]["+z"] == [0.0, 1.0, 0.0]
+    # the belt goes on after the three pulleys it wraps
+    assert {(p["before"], p["after"]) for p in data["precedence"]} == {
+        (pulley, "06_belt") for pulley in ("05_motor_pulley", "11_output_pulley", "13_idler_pulley")
+    }
+    assert all("ring" in p["why"] for p in data["precedence"])
+
+
+def test_hand_made_precedence_round_trips_and_is_optional() -> None:
+    names = ["a", "b", "c"]
+    before = np.zeros((3, 3), bool)
+    before[0, 2] = before[1, 2] = True
+    rel = Relations.from_matrices(names, np.ones((6, 3, 3), bool), precedence=before)
+    data = json.loads(relations_to_json(rel))
+    assert data["precedence"] == [
+        {"before": "a", "after": "c", "why": "given"},
+        {"before": "b", "after": "c", "why": "given"},
+    ]
+    assert_same(rel, relations_from_dict(data))
+    del data["precedence"]  # optional on read: none
+    assert not relations_from_dict(data).precedence.any()
+    assert (
+        json.loads(relations_to_json(Relations.from_matrices(names, np.ones((6, 3, 3), bool))))[
+            "precedence"
+        ]
+        == []
+    )  # written always
+
+
+def test_precedence_cycle_is_rejected_naming_the_entries() -> None:
+    rel = Relations.from_matrices(["a", "b", "c"], np.ones((6, 3, 3), bool))
+    data = relations_to_dict(rel)
+    data["precedence"] = [
+        {"before": "a", "after": "b", "why": "x"},
+        {"before": "c", "after": "a"},
+        {"before": "b", "after": "c", "why": "y"},
+    ]
+    with pytest.raises(RelationsError) as error:
+        relations_from_dict(data)
+    message = str(error.value)
+    assert "cycle" in message
+    for words in ("precedence[0] (a before b)", "precedence[2] (b before c)", "precedence[1]"):
+        assert words in message
+    data["precedence"] = [{"before": "a", "after": "a"}]
+    with pytest.raises(RelationsError, match=r"precedence\[0\].*'a' cannot come before itself"):
+        relations_from_dict(data)
+    data["precedence"] = [{"before": "a", "after": "nobody"}]
+    with pytest.raises(RelationsError, match=r"precedence\[0\] names unknown part 'nobody'"):
+        relations_from_dict(data)
+    data["precedence"] = [{"before": "a"}]
+    with pytest.raises(RelationsError, match=r"precedence\[0\]\.after"):
+        relations_from_dict(data)
+
+
+def test_relations_reject_a_precedence_cycle_naming_the_parts() -> None:
+    before = np.zeros((3, 3), bool)
+    before[0, 1] = before[1, 2] = before[2, 0] = True
+    with pytest.raises(RelationsError, match="cycle: a before b before c before a"):
+        Relations.from_matrices(["a", "b", "c"], np.ones((6, 3, 3), bool), precedence=before)
+    with pytest.raises(RelationsError, match="'a' cannot come before itself"):
+        Relations.from_matrices(["a", "b"], np.ones((6, 2, 2), bool), precedence=np.eye(2) > 0)
 
 
 def test_synthetic_model_round_trips() -> None:

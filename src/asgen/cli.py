@@ -465,6 +465,8 @@ def _print_check(
             problems.append(", ".join(rel.names[j] for j in step.blocked_by))
         if connected and not step.connected:
             problems.append("touches no placed part")
+        if step.must_follow:
+            problems.append("must come after " + ", ".join(rel.names[j] for j in step.must_follow))
         table.add_row(
             str(k + 1),
             rel.names[step.part],

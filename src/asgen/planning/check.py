@@ -29,6 +29,9 @@ class StepReport:
         ``free[opposite(direction), part, j]`` false.
     connected : bool
         It touches a part placed earlier (always true at the first step).
+    must_follow : tuple of int
+        Parts that must be assembled before it (``precedence``) but are not placed yet; the
+        step is infeasible when there are any.
     cstd : int
         Its constraint state transition difficulty, ``sum_{j<k} C[order[j], part]``.
     """
@@ -37,6 +40,7 @@ class StepReport:
     direction: int
     blocked_by: tuple[int, ...]
     connected: bool
+    must_follow: tuple[int, ...]
     cstd: int
 
 
@@ -82,12 +86,15 @@ def check_sequence(
     for k, (part, direction) in enumerate(zip(order.tolist(), dirs.tolist(), strict=True)):
         earlier = order[:k]
         blocked = earlier[~relations.free[direction ^ 1, part, earlier]]
+        later = order[k + 1 :]
+        waiting = later[relations.before[later, part]]
         steps.append(
             StepReport(
                 part=part,
                 direction=direction,
                 blocked_by=tuple(int(j) for j in blocked),
                 connected=bool(evaluation.step_connected[0, k]),
+                must_follow=tuple(int(j) for j in waiting),
                 cstd=int(evaluation.cstd[0, k]),
             )
         )

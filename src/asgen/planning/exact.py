@@ -2,7 +2,8 @@
 
 Both objectives decompose step by step. Placing part ``k`` onto the placed set ``S`` with
 direction ``d`` is feasible iff ``S & blocked[k, d] == 0`` (``blocked[k, d]`` the parts j
-with ``not free[opposite(d), k, j]``) and, under the connected rule, ``S`` touches ``k``
+with ``not free[opposite(d), k, j]``), every part that must come before ``k``
+(``precedence``) is in ``S``, and, under the connected rule, ``S`` touches ``k``
 (unless ``S`` is empty). It adds ``sum_{j in S} insertion[k, j] - insertion[j, k]`` to
 ``alpha - beta`` and ``-1`` to ``-r`` when ``d`` differs from the previous direction; its
 CSTD ``sum_{j in S} C[j, k]`` depends only on ``(S, k)``. So Fitness 1 is a path sum over
@@ -94,6 +95,7 @@ class _Tables:
     weights: npt.NDArray[np.int64]  # (n,) 1 << k
     blocked: npt.NDArray[np.int64]  # (n, 6) bitmask of parts blocking k moved along d
     touching: npt.NDArray[np.int64]  # (n,) bitmask of parts in contact with k
+    preds: npt.NDArray[np.int64]  # (n,) bitmask of parts that must come before k
     C: npt.NDArray[np.int64]  # (n, n)
     gain: npt.NDArray[np.int64]  # (n, n) gain[j, k] = insertion[k, j] - insertion[j, k]
     connected: bool
@@ -106,9 +108,17 @@ class _Tables:
         not_free = ~relations.free[np.arange(6) ^ 1].transpose(1, 0, 2)  # (n, 6, n)
         blocked = (not_free * weights).sum(axis=2)
         touching = (relations.contact * weights).sum(axis=1)
+        preds = (relations.before.T * weights).sum(axis=1)
         ins = relations.insertion.astype(np.int64)
         return cls(
-            n, weights, blocked, touching, relations.C.astype(np.int64), ins.T - ins, connected
+            n,
+            weights,
+            blocked,
+            touching,
+            preds,
+            relations.C.astype(np.int64),
+            ins.T - ins,
+            connected,
         )
 
     def bits(self, masks: npt.NDArray[np.int64]) -> npt.NDArray[np.bool_]:
@@ -122,6 +132,7 @@ class _Tables:
         bits = self.bits(masks)
         ok = (masks[:, None, None] & self.blocked[None]) == 0
         ok &= ~bits[:, :, None]
+        ok &= ((masks[:, None] & self.preds[None, :]) == self.preds[None, :])[:, :, None]
         if self.connected and not first:
             ok &= ((masks[:, None] & self.touching[None, :]) != 0)[:, :, None]
         b = bits.astype(np.int64)
@@ -329,6 +340,8 @@ def _witness(
             if pidx >= len(layer) or layer[pidx] != parent:
                 continue
             if parent & int(tables.blocked[k, d]):
+                continue
+            if int(tables.preds[k]) & ~parent:
                 continue
             if tables.connected and s > 1 and not parent & int(tables.touching[k]):
                 continue

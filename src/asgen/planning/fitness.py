@@ -23,12 +23,16 @@ class Evaluation:
     Parameters
     ----------
     feasible : (p,) bool
-        Every step is free (and, under the connected rule, touches an earlier part).
+        Every step is free and ordered (and, under the connected rule, touches an earlier
+        part).
     step_free : (p, n) bool
         Step k passes Smith's test: ``free[opposite(dirs[k]), order[k], order[j]]`` for
         every ``j < k``.
     step_connected : (p, n) bool
         Step k touches a part placed before it (true at k = 0).
+    step_ordered : (p, n) bool
+        Every part that must come before step k's part (``precedence[a, order[k]]``) is
+        placed at an earlier step.
     alpha : (p,) int
         Insertion pairs (i into j) with j placed before i.
     beta : (p,) int
@@ -48,6 +52,7 @@ class Evaluation:
     feasible: npt.NDArray[np.bool_]
     step_free: npt.NDArray[np.bool_]
     step_connected: npt.NDArray[np.bool_]
+    step_ordered: npt.NDArray[np.bool_]
     alpha: npt.NDArray[np.int64]
     beta: npt.NDArray[np.int64]
     direction_changes: npt.NDArray[np.int64]
@@ -94,7 +99,7 @@ def evaluate(
     Parameters
     ----------
     relations : Relations
-        The part-pair matrices (``free``, ``contact``, ``C``, ``insertion``).
+        The part-pair matrices (``free``, ``contact``, ``C``, ``insertion``, ``precedence``).
     orders : (p, n) int
         Each row a permutation of ``0..n-1``: the parts in assembly order. A single
         ``(n,)`` sequence is treated as ``p = 1``.
@@ -225,14 +230,19 @@ def evaluate_terms(
     o, d = orders, dirs
     p, n = o.shape
     step_free = (terms.allowed >> d.astype(np.uint8)) & 1 == 1
-    feasible = step_free.all(axis=1)
+    position = np.empty_like(o)
+    np.put_along_axis(position, o, np.arange(n)[None, :], axis=1)
+    step_ordered = np.ones((p, n), bool)
+    first, then = np.nonzero(relations.before)
+    if len(first):
+        rows, pair = np.nonzero(position[:, first] > position[:, then])
+        step_ordered[rows, position[rows, then[pair]]] = False
+    feasible = step_free.all(axis=1) & step_ordered.all(axis=1)
     if connected:
         feasible &= terms.touch.all(axis=1)
     cstd = terms.cstd
     max_cstd = cstd[:, 1:].max(axis=1) if n > 1 else np.zeros(p, np.int64)
 
-    position = np.empty_like(o)
-    np.put_along_axis(position, o, np.arange(n)[None, :], axis=1)
     peg, hole = np.nonzero(relations.insertion)
     alpha = (position[:, hole] < position[:, peg]).sum(axis=1)
     beta = len(peg) - alpha
@@ -244,6 +254,7 @@ def evaluate_terms(
         feasible=feasible,
         step_free=step_free,
         step_connected=terms.touch,
+        step_ordered=step_ordered,
         alpha=alpha.astype(np.int64),
         beta=np.asarray(beta, np.int64),
         direction_changes=r.astype(np.int64),

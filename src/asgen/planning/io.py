@@ -50,6 +50,8 @@ FORMAT = "asgen.plan/1"
 DEFINITIONS: dict[str, str] = {
     "feasible": "every step k passes Smith et al. (2001): free[opposite(direction[k]), part[k], "
     "part[j]] for every earlier step j (the part could leave the way it came); "
+    "every part that must come before part[k] (the relations' precedence: a ring-shaped part "
+    "such as a belt goes on after the parts that cage it) is placed at an earlier step; "
     "with options.connected also every part after the first touches an earlier one",
     "alpha": "insertion pairs (i inserted into j) where j is assembled before i (the peg goes "
     "into a placed hole); asgen's definition, the paper names the term only",

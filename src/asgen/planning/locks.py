@@ -7,6 +7,10 @@ rule: read backwards, its removals are a feasible sequence. When it gets stuck, 
 are the largest *locked* set (every member, in every direction, hits another member); every
 locked set lies inside it, and the smallest one is searched there (see ``find_locked_parts``).
 
+Precedence (``Relations.precedence[a, b]``: a must be assembled before b) enters as blocking:
+in disassembly a part can leave only once no remaining part must come after it, which keeps
+feasibility monotone; so a lock may be a cycle through precedence and geometry together.
+
 Under the connected rule each part must also touch one placed before it, i.e. every
 sub-assembly on the way is connected in the contact graph. A contact graph in several groups
 makes that impossible; otherwise ``find_sequence`` searches disassemblies that keep the rest
@@ -47,10 +51,21 @@ def _masks(matrix: npt.NDArray[np.bool_]) -> list[int]:
     return [sum(1 << int(j) for j in np.flatnonzero(row)) for row in matrix]
 
 
-def _blockers(relations: Relations) -> list[list[int]]:
-    """``blockers[k][d]``: bitmask of the parts that part k, moved along d, would hit."""
+def _blockers(relations: Relations, ordered: bool = True) -> list[list[int]]:
+    """``blockers[k][d]``: bitmask of the parts that part k, moved along d, would hit.
+
+    With ``ordered``, also the parts that must come after k (``precedence[k, j]``), in every
+    direction: in disassembly k can leave only once they are gone, and in assembly k cannot
+    join once one of them is placed. Feasibility stays monotone.
+    """
     per_direction = [_masks(~relations.free[d]) for d in range(6)]
-    return [[per_direction[d][k] for d in range(6)] for k in range(relations.n)]
+    after = _masks(relations.before) if ordered else [0] * relations.n
+    return [[per_direction[d][k] | after[k] for d in range(6)] for k in range(relations.n)]
+
+
+def _predecessors(relations: Relations) -> list[int]:
+    """``preds[k]``: bitmask of the parts that must be assembled before part k."""
+    return _masks(relations.before.T)
 
 
 def _bits(mask: int) -> list[int]:
@@ -286,9 +301,15 @@ def find_sequence(
     return order, dirs
 
 
-def _can_join(blockers: list[list[int]], touching: list[int], k: int, placed: int) -> bool:
+def _can_join(
+    blockers: list[list[int]], touching: list[int], preds: list[int], k: int, placed: int
+) -> bool:
     """Whether part k can be added to ``placed`` under the connected rule."""
-    return bool(touching[k] & placed) and _exit_direction(blockers, k, placed) >= 0
+    return (
+        bool(touching[k] & placed)
+        and not preds[k] & ~placed
+        and _exit_direction(blockers, k, placed) >= 0
+    )
 
 
 def find_stuck_subassembly(
@@ -297,11 +318,11 @@ def find_stuck_subassembly(
     """Return a largest sub-assembly that can be built under the connected rule.
 
     The sub-assemblies that can be built (each part free in some direction against the parts
-    before it and touching one of them) are searched depth first from every single part,
-    each visited once. When the model has no connected sequence, the parts outside the
-    largest one are the parts that can never join. After ``limit`` sub-assemblies the
-    largest found so far is taken and grown while some part can still join, so it is always
-    one that no part can join.
+    before it, placed after every part that must come before it, and touching one of them)
+    are searched depth first from every single part, each visited once. When the model has
+    no connected sequence, the parts outside the largest one are the parts that can never
+    join. After ``limit`` sub-assemblies the largest found so far is taken and grown while
+    some part can still join, so it is always one that no part can join.
 
     Parameters
     ----------
@@ -341,11 +362,12 @@ def find_stuck_subassembly(
     n = relations.n
     blockers = _blockers(relations)
     touching = _masks(relations.contact)
+    preds = _predecessors(relations)
     everything = (1 << n) - 1
     seen: set[int] = set()
-    best = 1 if n else 0
+    best = next((1 << k for k in range(n) if not preds[k]), 0)
     complete = True
-    stack = [1 << k for k in reversed(range(n))]
+    stack = [1 << k for k in reversed(range(n)) if not preds[k]]
     while stack and best != everything:
         mask = stack.pop()
         if mask in seen:
@@ -360,13 +382,13 @@ def find_stuck_subassembly(
         for j in _bits(mask):
             near |= touching[j]
         for k in reversed(_bits(near & ~mask)):
-            if _exit_direction(blockers, k, mask) >= 0:
+            if not preds[k] & ~mask and _exit_direction(blockers, k, mask) >= 0:
                 stack.append(mask | 1 << k)
     grown = True
     while grown:
         grown = False
         for k in _bits(everything & ~best):
-            if _can_join(blockers, touching, k, best):
+            if _can_join(blockers, touching, preds, k, best):
                 best |= 1 << k
                 grown = True
     return tuple(_bits(best)), complete
@@ -375,8 +397,9 @@ def find_stuck_subassembly(
 def ensure_feasible(relations: Relations, connected: bool = True) -> None:
     """Raise ``InfeasibleError`` naming the parts at fault when no feasible sequence exists.
 
-    Three cases, in this order: parts that lock each other (``find_locked_parts``; the
-    error's ``parts`` are their names); under the connected rule, a contact graph in several
+    Three cases, in this order: parts that lock each other (``find_locked_parts``, counting
+    precedence as blocking; the error's ``parts`` are their names, the message names the
+    precedence rules among them); under the connected rule, a contact graph in several
     groups (``parts``: every group but the largest); or no disassembly that keeps the rest
     connected: then ``find_stuck_subassembly`` gives a largest sub-assembly that can be built
     under the connected rule, and the message names the parts that cannot join it and, for
@@ -399,6 +422,18 @@ def ensure_feasible(relations: Relations, connected: bool = True) -> None:
     locked = find_locked_parts(relations)
     if locked is not None:
         parts = tuple(names[k] for k in locked)
+        inside = [(a, b) for a in locked for b in locked if relations.before[a, b]]
+        if inside:
+            rules = "; ".join(
+                f"{names[a]} must come before {names[b]} ({relations.why(a, b)})" for a, b in inside
+            )
+            raise InfeasibleError(
+                f"no feasible assembly sequence: parts {', '.join(parts)} lock each other, "
+                f"counting the precedence rules among them ({rules}): in disassembly none of "
+                "them can move out in any of the six directions without hitting another of "
+                "them or leaving behind one that must come after it",
+                parts=parts,
+            )
         raise InfeasibleError(
             f"no feasible assembly sequence: parts {', '.join(parts)} lock each other (none "
             "of them can move out in any of the six directions without hitting another of them)",
@@ -422,12 +457,17 @@ def ensure_feasible(relations: Relations, connected: bool = True) -> None:
         placed = sum(1 << k for k in built)
         blockers = _blockers(relations)
         touching = _masks(relations.contact)
+        preds = _predecessors(relations)
         at_fault = 0
         reasons = []
         for k in range(relations.n):
             if placed >> k & 1:
                 continue
             at_fault |= 1 << k
+            if preds[k] & ~placed:
+                first = ", ".join(names[j] for j in _bits(preds[k] & ~placed))
+                reasons.append(f"{names[k]} must come after {first}, which cannot join")
+                continue
             if not touching[k] & placed:
                 reasons.append(f"{names[k]} touches none of them")
                 continue

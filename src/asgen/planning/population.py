@@ -18,15 +18,16 @@ def initial_population(
     """Build ``p`` chromosomes by interference-guided construction.
 
     Each chromosome is built step by step: pick a random remaining part that has a direction
-    free against everything placed so far (and, under the connected rule, touches a placed
-    part), with a random such direction. When no remaining part qualifies, append a random
-    remaining part with a random direction; that chromosome is then infeasible. All ``p``
-    chromosomes are built together (a loop over the ``n`` steps only).
+    free against everything placed so far, whose predecessors (``precedence``) are all placed
+    (and, under the connected rule, touches a placed part), with a random such direction.
+    When no remaining part qualifies, append a random remaining part with a random
+    direction; that chromosome is then infeasible. All ``p`` chromosomes are built together
+    (a loop over the ``n`` steps only).
 
     Parameters
     ----------
     relations : Relations
-        ``free`` and ``contact`` are used.
+        ``free``, ``contact`` and ``precedence`` are used.
     p : int
         Number of chromosomes.
     rng : numpy.random.Generator
@@ -70,8 +71,9 @@ def initial_population(
     orders = np.empty((p, n), np.int64)
     dirs = np.empty((p, n), np.int64)
     bit = (1 << np.arange(6)).astype(np.uint8)
+    waiting = np.broadcast_to(relations.before.sum(axis=0), (p, n)).astype(np.int64)
     for k in range(n):
-        candidate = (ok != 0) & ~placed
+        candidate = (ok != 0) & ~placed & (waiting == 0)
         if connected and k > 0:
             candidate &= touch
         has = np.asarray(candidate.any(axis=1), dtype=bool)
@@ -85,4 +87,5 @@ def initial_population(
         placed[rows, part] = True
         ok &= out_bits[:, part].T
         touch |= relations.contact[part]
+        waiting = waiting - relations.before[part]
     return orders, dirs

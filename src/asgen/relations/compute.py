@@ -227,6 +227,12 @@ def compute_relations(
     axis[~insertion] = -1
     lap("insertion")
 
+    precedence = np.zeros((n, n), bool)
+    reasons: list[tuple[str, str, str]] = []
+    for before, after, why in rings.precedence if deformable else ():
+        precedence[before, after] = True
+        reasons.append((names[before], names[after], why))
+
     return Relations(
         names=names,
         kinds=assembly.kinds,
@@ -246,6 +252,8 @@ def compute_relations(
         deformations=deformations,
         warnings=tuple(warnings),
         timings=tuple(timings),
+        precedence=precedence,
+        precedence_why=tuple(reasons),
     )
 
 

@@ -339,12 +339,18 @@ class RingResult:
         Rings no factor frees, rings that are not flat.
     seconds : float
         Time spent.
+    precedence : tuple of (int, int, str)
+        ``(caging part, ring, why)``: the caging part must be assembled before the ring.
+        Against it the stretched ring is free, and by the identity of ``free`` the part could
+        then come in through the stretched ring; a robot cannot hold a ring stretched in the
+        air while a part is pushed through it, so the ring goes on after the parts it wraps.
     """
 
     overrides: tuple[RingOverride, ...] = ()
     deformations: tuple[Deformation, ...] = ()
     warnings: tuple[str, ...] = ()
     seconds: float = 0.0
+    precedence: tuple[tuple[int, int, str], ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -397,11 +403,21 @@ def deform_rings(
     overrides: list[RingOverride] = []
     deformations: list[Deformation] = []
     warnings: list[str] = []
+    precedence: list[tuple[int, int, str]] = []
     for r, part in enumerate(assembly.parts):
         if part.kind != "ring":
             continue
         found = _deform_ring(assembly, r, parts, patches, tol, axes, vectors, options)
         overrides.extend(found[0])
+        precedence.extend(
+            (
+                o.other,
+                r,
+                f"{assembly.names[o.other]} cages the ring {part.name} in its assembled shape "
+                "and lets it pass only deformed: a ring goes on after the parts it wraps",
+            )
+            for o in found[0]
+        )
         deformations.append(found[1])
         warnings.extend(found[2])
     return RingResult(
@@ -409,6 +425,7 @@ def deform_rings(
         deformations=tuple(deformations),
         warnings=tuple(warnings),
         seconds=time.perf_counter() - clock,
+        precedence=tuple(precedence),
     )
 
 
@@ -518,6 +535,8 @@ def _deform_ring(
         f"centre {np.round(plane.centre, 3).tolist()}); free to infinity against "
         + "; ".join(details)
         + (f"; as assembled against {', '.join(kept)} (it can leave them unscaled)" if kept else "")
+        + f"; assembled after {', '.join(names[j] for j in caging)} (they cage it in its "
+        "assembled shape: a ring goes on after the parts it wraps)"
     )
     freed_labels = tuple(DIRECTIONS[d] for d in range(6) if freed[d])
     deformation = Deformation(part.name, "ring", part.kind_source, factor, freed_labels, (), note)

@@ -28,7 +28,7 @@ import numpy.typing as npt
 
 from asgen.directions import AXES, DIRECTIONS, MOTIONS
 from asgen.errors import RelationsError
-from asgen.relations.values import Deformation, Frame, Relations
+from asgen.relations.values import Deformation, Frame, Relations, precedence_cycle
 
 FORMAT = "asgen.relations/1"
 
@@ -100,6 +100,10 @@ def relations_to_dict(rel: Relations) -> dict[str, Any]:
                 "note": d.note,
             }
             for d in rel.deformations
+        ],
+        "precedence": [
+            {"before": rel.names[a], "after": rel.names[b], "why": rel.why(int(a), int(b))}
+            for a, b in np.argwhere(rel.before)
         ],
         "warnings": list(rel.warnings),
         "timings": {stage: round(seconds, 4) for stage, seconds in rel.timings},
@@ -280,6 +284,30 @@ def relations_from_dict(data: Any) -> Relations:
                 note=str(d.get("note", "")),
             )
         )
+    precedence = np.zeros((n, n), bool)
+    reasons = []
+    entry: dict[tuple[int, int], int] = {}
+    for k, item in enumerate(_optional(data, "precedence", list, [])):
+        where = f"precedence[{k}]"
+        a = part_index(_field(item, "before", str, where + "."), where)
+        b = part_index(_field(item, "after", str, where + "."), where)
+        why = _optional(item, "why", str, "given")
+        if a == b:
+            raise RelationsError(f"{where}: part {names[a]!r} cannot come before itself")
+        if (a, b) in entry:
+            raise RelationsError(f"{where} repeats precedence[{entry[a, b]}]")
+        entry[a, b] = k
+        precedence[a, b] = True
+        reasons.append((names[a], names[b], why))
+    cycle = precedence_cycle(precedence)
+    if cycle is not None:
+        links = [(cycle[i], cycle[(i + 1) % len(cycle)]) for i in range(len(cycle))]
+        raise RelationsError(
+            "precedence entries form a cycle: "
+            + ", ".join(
+                f"precedence[{entry[a, b]}] ({names[a]} before {names[b]})" for a, b in links
+            )
+        )
     timings = _optional(data, "timings", dict, {})
     if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in timings.values()):
         raise RelationsError("timings must map stage names to seconds")
@@ -302,4 +330,6 @@ def relations_from_dict(data: Any) -> Relations:
         deformations=tuple(deformations),
         warnings=tuple(str(w) for w in _optional(data, "warnings", list, [])),
         timings=tuple((str(k), float(v)) for k, v in timings.items()),
+        precedence=precedence,
+        precedence_why=tuple(reasons),
     )

@@ -136,6 +136,12 @@ class Relations:
         What the computation noticed and carried on past.
     timings : tuple of (str, float)
         Seconds per stage.
+    precedence : (n, n) bool
+        ``precedence[a, b]``: part a must be assembled before part b (a ring-shaped part
+        after the parts that cage it). False diagonal, no cycles. Default: none.
+    precedence_why : tuple of (str, str, str)
+        ``(before, after, why)`` for the pairs whose reason is known (written to
+        relations.json); pairs without one get a generic reason.
     """
 
     names: tuple[str, ...]
@@ -156,10 +162,14 @@ class Relations:
     deformations: tuple[Deformation, ...] = ()
     warnings: tuple[str, ...] = ()
     timings: tuple[tuple[str, float], ...] = field(default=())
+    precedence: npt.NDArray[np.bool_] | None = None
+    precedence_why: tuple[tuple[str, str, str], ...] = ()
 
     def __post_init__(self) -> None:
         n = len(self.names)
         setter = object.__setattr__
+        if self.precedence is None:
+            setter(self, "precedence", np.zeros((n, n), bool))
         for name, dtype in (
             ("free", bool),
             ("contact", bool),
@@ -169,6 +179,7 @@ class Relations:
             ("insertion_axis", np.int64),
             ("contact_centroid", float),
             ("overlap", float),
+            ("precedence", bool),
         ):
             setter(self, name, readonly(getattr(self, name), dtype))
         validate_relations(self, n)
@@ -177,6 +188,20 @@ class Relations:
     def n(self) -> int:
         """Number of parts."""
         return len(self.names)
+
+    @property
+    def before(self) -> npt.NDArray[np.bool_]:
+        """``precedence`` as a non-optional ``(n, n) bool`` array (for the type checker)."""
+        assert self.precedence is not None  # set in __post_init__
+        return self.precedence
+
+    def why(self, before: int, after: int) -> str:
+        """Return the recorded reason why part ``before`` must come before part ``after``."""
+        pair = (self.names[before], self.names[after])
+        for a, b, text in self.precedence_why:
+            if (a, b) == pair:
+                return text
+        return "given"
 
     def index(self, name: str) -> int:
         """Return the index of the part called ``name``."""
@@ -195,11 +220,13 @@ class Relations:
         contact: npt.ArrayLike | None = None,
         up: str = "+z",
         kinds: tuple[str, ...] | None = None,
+        precedence: npt.ArrayLike | None = None,
     ) -> Relations:
         """Build relations by hand, for planning without geometry.
 
         ``contact`` defaults to ``C > 0``; ``cfree`` is filled as all free (it is not
-        used by the planner); centroids are NaN and overlaps zero.
+        used by the planner); centroids are NaN and overlaps zero. ``precedence[a, b]``:
+        part a must come before part b (default: none).
 
         Examples
         --------
@@ -227,6 +254,7 @@ class Relations:
             insertion_axis=np.where(insertion_arr, 2, -1),
             contact_centroid=np.full((n, n, 3), np.nan),
             overlap=np.zeros((n, n)),
+            precedence=None if precedence is None else np.asarray(precedence, bool),
         )
 
 
@@ -256,11 +284,20 @@ def validate_relations(rel: Relations, n: int) -> None:
         "insertion_axis": (n, n),
         "contact_centroid": (n, n, 3),
         "overlap": (n, n),
+        "precedence": (n, n),
     }
     for name, shape in shapes.items():
         got = getattr(rel, name).shape
         if got != shape:
             raise RelationsError(f"{name} has shape {got}, expected {shape} for {n} parts")
+    validate_precedence(rel.names, rel.before)
+    for a, b, _ in rel.precedence_why:
+        if (
+            a not in rel.names
+            or b not in rel.names
+            or not rel.before[rel.names.index(a), rel.names.index(b)]
+        ):
+            raise RelationsError(f"precedence reason for {a!r} before {b!r}, not a precedence")
     opposite = np.arange(6) ^ 1
     bad = np.argwhere(rel.free != rel.free[opposite].transpose(0, 2, 1))
     if len(bad):
@@ -304,3 +341,52 @@ def validate_relations(rel: Relations, n: int) -> None:
                 f"C[{rel.names[i]}, {rel.names[j]}] is {rel.C[i, j]}, but cfree gives "
                 f"{derived[i, j]} (C = 12 - number of free motions where in contact)"
             )
+
+
+def precedence_cycle(precedence: npt.NDArray[np.bool_]) -> list[int] | None:
+    """Return the parts of one cycle of ``precedence`` (a before b before ... before a), or None.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.zeros((3, 3), bool); p[0, 1] = p[1, 2] = True
+    >>> precedence_cycle(p) is None
+    True
+    >>> p[2, 0] = True
+    >>> precedence_cycle(p)
+    [0, 1, 2]
+    """
+    n = len(precedence)
+    state = [0] * n  # 0 unvisited, 1 on the path, 2 done
+    for start in range(n):
+        if state[start]:
+            continue
+        path = [start]
+        stack = [iter(np.flatnonzero(precedence[start]).tolist())]
+        state[start] = 1
+        while stack:
+            nxt = next(stack[-1], None)
+            if nxt is None:
+                state[path.pop()] = 2
+                stack.pop()
+            elif state[nxt] == 1:
+                return path[path.index(nxt) :]
+            elif state[nxt] == 0:
+                state[nxt] = 1
+                path.append(nxt)
+                stack.append(iter(np.flatnonzero(precedence[nxt]).tolist()))
+    return None
+
+
+def validate_precedence(names: tuple[str, ...], precedence: npt.NDArray[np.bool_]) -> None:
+    """Raise ``RelationsError`` when ``precedence`` has a true diagonal or a cycle."""
+    n = len(names)
+    if precedence.shape != (n, n):
+        raise RelationsError(f"precedence has shape {precedence.shape}, expected {(n, n)}")
+    if precedence.diagonal().any():
+        k = int(np.flatnonzero(precedence.diagonal())[0])
+        raise RelationsError(f"precedence: part {names[k]!r} cannot come before itself")
+    cycle = precedence_cycle(precedence)
+    if cycle is not None:
+        chain = " before ".join(names[k] for k in [*cycle, cycle[0]])
+        raise RelationsError(f"precedence has a cycle: {chain}")
