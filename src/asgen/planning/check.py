@@ -87,7 +87,7 @@ def check_sequence(
         earlier = order[:k]
         blocked = earlier[~relations.free[direction ^ 1, part, earlier]]
         later = order[k + 1 :]
-        waiting = later[relations.before[later, part]]
+        waiting = later[relations.precedence[later, part]]
         steps.append(
             StepReport(
                 part=part,

@@ -108,7 +108,7 @@ class _Tables:
         not_free = ~relations.free[np.arange(6) ^ 1].transpose(1, 0, 2)  # (n, 6, n)
         blocked = (not_free * weights).sum(axis=2)
         touching = (relations.contact * weights).sum(axis=1)
-        preds = (relations.before.T * weights).sum(axis=1)
+        preds = (relations.precedence.T * weights).sum(axis=1)
         ins = relations.insertion.astype(np.int64)
         return cls(
             n,

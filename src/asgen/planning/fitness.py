@@ -233,7 +233,7 @@ def evaluate_terms(
     position = np.empty_like(o)
     np.put_along_axis(position, o, np.arange(n)[None, :], axis=1)
     step_ordered = np.ones((p, n), bool)
-    first, then = np.nonzero(relations.before)
+    first, then = np.nonzero(relations.precedence)
     if len(first):
         rows, pair = np.nonzero(position[:, first] > position[:, then])
         step_ordered[rows, position[rows, then[pair]]] = False

@@ -59,13 +59,13 @@ def _blockers(relations: Relations, ordered: bool = True) -> list[list[int]]:
     join once one of them is placed. Feasibility stays monotone.
     """
     per_direction = [_masks(~relations.free[d]) for d in range(6)]
-    after = _masks(relations.before) if ordered else [0] * relations.n
+    after = _masks(relations.precedence) if ordered else [0] * relations.n
     return [[per_direction[d][k] | after[k] for d in range(6)] for k in range(relations.n)]
 
 
 def _predecessors(relations: Relations) -> list[int]:
     """``preds[k]``: bitmask of the parts that must be assembled before part k."""
-    return _masks(relations.before.T)
+    return _masks(relations.precedence.T)
 
 
 def _bits(mask: int) -> list[int]:
@@ -422,7 +422,7 @@ def ensure_feasible(relations: Relations, connected: bool = True) -> None:
     locked = find_locked_parts(relations)
     if locked is not None:
         parts = tuple(names[k] for k in locked)
-        inside = [(a, b) for a in locked for b in locked if relations.before[a, b]]
+        inside = [(a, b) for a in locked for b in locked if relations.precedence[a, b]]
         if inside:
             rules = "; ".join(
                 f"{names[a]} must come before {names[b]} ({relations.why(a, b)})" for a, b in inside

@@ -71,7 +71,7 @@ def initial_population(
     orders = np.empty((p, n), np.int64)
     dirs = np.empty((p, n), np.int64)
     bit = (1 << np.arange(6)).astype(np.uint8)
-    waiting = np.broadcast_to(relations.before.sum(axis=0), (p, n)).astype(np.int64)
+    waiting = np.broadcast_to(relations.precedence.sum(axis=0), (p, n)).astype(np.int64)
     for k in range(n):
         candidate = (ok != 0) & ~placed & (waiting == 0)
         if connected and k > 0:
@@ -87,5 +87,5 @@ def initial_population(
         placed[rows, part] = True
         ok &= out_bits[:, part].T
         touch |= relations.contact[part]
-        waiting = waiting - relations.before[part]
+        waiting = waiting - relations.precedence[part]
     return orders, dirs

@@ -103,7 +103,7 @@ def relations_to_dict(rel: Relations) -> dict[str, Any]:
         ],
         "precedence": [
             {"before": rel.names[a], "after": rel.names[b], "why": rel.why(int(a), int(b))}
-            for a, b in np.argwhere(rel.before)
+            for a, b in np.argwhere(rel.precedence)
         ],
         "warnings": list(rel.warnings),
         "timings": {stage: round(seconds, 4) for stage, seconds in rel.timings},

@@ -162,13 +162,13 @@ class Relations:
     deformations: tuple[Deformation, ...] = ()
     warnings: tuple[str, ...] = ()
     timings: tuple[tuple[str, float], ...] = field(default=())
-    precedence: npt.NDArray[np.bool_] | None = None
+    precedence: npt.NDArray[np.bool_] = field(default_factory=lambda: np.zeros((0, 0), bool))
     precedence_why: tuple[tuple[str, str, str], ...] = ()
 
     def __post_init__(self) -> None:
         n = len(self.names)
         setter = object.__setattr__
-        if self.precedence is None:
+        if np.shape(self.precedence) == (0, 0):  # the default: no precedence
             setter(self, "precedence", np.zeros((n, n), bool))
         for name, dtype in (
             ("free", bool),
@@ -188,12 +188,6 @@ class Relations:
     def n(self) -> int:
         """Number of parts."""
         return len(self.names)
-
-    @property
-    def before(self) -> npt.NDArray[np.bool_]:
-        """``precedence`` as a non-optional ``(n, n) bool`` array (for the type checker)."""
-        assert self.precedence is not None  # set in __post_init__
-        return self.precedence
 
     def why(self, before: int, after: int) -> str:
         """Return the recorded reason why part ``before`` must come before part ``after``."""
@@ -254,7 +248,9 @@ class Relations:
             insertion_axis=np.where(insertion_arr, 2, -1),
             contact_centroid=np.full((n, n, 3), np.nan),
             overlap=np.zeros((n, n)),
-            precedence=None if precedence is None else np.asarray(precedence, bool),
+            precedence=np.zeros((0, 0), bool)
+            if precedence is None
+            else np.asarray(precedence, bool),
         )
 
 
@@ -290,12 +286,12 @@ def validate_relations(rel: Relations, n: int) -> None:
         got = getattr(rel, name).shape
         if got != shape:
             raise RelationsError(f"{name} has shape {got}, expected {shape} for {n} parts")
-    validate_precedence(rel.names, rel.before)
+    validate_precedence(rel.names, rel.precedence)
     for a, b, _ in rel.precedence_why:
         if (
             a not in rel.names
             or b not in rel.names
-            or not rel.before[rel.names.index(a), rel.names.index(b)]
+            or not rel.precedence[rel.names.index(a), rel.names.index(b)]
         ):
             raise RelationsError(f"precedence reason for {a!r} before {b!r}, not a precedence")
     opposite = np.arange(6) ^ 1
