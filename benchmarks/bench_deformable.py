@@ -5,7 +5,7 @@ on the WRS2020 belt drive. The "deform" stage of ``compute_relations`` is timed 
 other stages of the same call (frame, prepare, contact, free, cfree, insertion: one pass);
 the best of ``--repeat`` runs of each is reported, since the machine is shared.
 
-Run: ``/tmp/venv/bin/python benchmarks/bench_deformable.py [--repeat 5]``
+Run: ``.venv/bin/python benchmarks/bench_deformable.py [--repeat 5]``
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Exact Pareto front: time and peak memory against the number of parts.
 
-Run: /tmp/venv/bin/python benchmarks/bench_exact.py [--max-worst 19] [--max-synthetic 24]
+Run: .venv/bin/python benchmarks/bench_exact.py [--max-worst 19] [--max-synthetic 24]
 
 Families:
 - ga-test: `benchmark_instances()`, the fixed 10-14 part instances of the GA >= 99 % test;

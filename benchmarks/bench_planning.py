@@ -1,6 +1,6 @@
 """Planner speed and quality, printed beside the paper's figures.
 
-Run: /tmp/venv/bin/python benchmarks/bench_planning.py [--quick]
+Run: .venv/bin/python benchmarks/bench_planning.py [--quick]
 
 Rows:
 - GA, synthetic relations (asgen.synth.relations.random_relations), population n, 10 runs,

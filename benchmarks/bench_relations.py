@@ -1,6 +1,6 @@
 """Time the relations of the WRS belt drive and of synthetic assemblies of 25-100 parts.
 
-Run: ``/tmp/venv/bin/python benchmarks/bench_relations.py [--repeat 3] [--sizes 25 50 100]``.
+Run: ``.venv/bin/python benchmarks/bench_relations.py [--repeat 3] [--sizes 25 50 100]``.
 Prints one row per model: parts, triangles, pairs in contact, seconds per stage and in total
 (best of the repeats), the targets (WRS under 5 s, 100 parts under 60 s), then how the time
 grows with the number of parts. Models: the WRS belt drive with every part rigid, and as
