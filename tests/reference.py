@@ -50,3 +50,19 @@ def scalar_evaluation(rel: Relations, order, dirs, connected: bool):
     f1 = 2 * n + alpha - beta - r if feasible else n / 2
     f2 = 12 * (n - 1) - h if feasible else 0
     return feasible, alpha, beta, r, cstd, h, f1, f2
+
+
+def block(free: np.ndarray, k: int, d: int, j: int) -> None:
+    """Part k moved along direction d hits part j (and j moved the other way hits k)."""
+    free[d, k, j] = free[d ^ 1, j, k] = False
+
+
+def random_free(n: int, rng: np.random.Generator, p_free: float) -> np.ndarray:
+    """Random ``(6, n, n)`` free matrices with the identity (not geometric: any blocking)."""
+    upper = rng.random((6, n, n)) < p_free
+    free = np.ones((6, n, n), bool)
+    iu = np.triu_indices(n, 1)
+    for d in range(6):
+        free[d][iu] = upper[d][iu]
+        free[d ^ 1].T[iu] = upper[d][iu]
+    return free

@@ -18,7 +18,7 @@ from asgen.planning.exact import (
 )
 from asgen.relations.values import Relations
 from asgen.synth.relations import lock_parts, random_relations
-from reference import random_precedence, scalar_evaluation
+from reference import random_free, random_precedence, scalar_evaluation
 
 
 def scalar_fitness(rel: Relations, order, dirs, connected):
@@ -58,12 +58,7 @@ def brute_front(rel: Relations, connected: bool) -> set[tuple[int, int]]:
 
 def dense_relations(n: int, rng: np.random.Generator) -> Relations:
     """Random free matrices (not geometric) with the identity, many insertions and contacts."""
-    upper = rng.random((6, n, n)) < 0.8
-    free = np.ones((6, n, n), bool)
-    iu = np.triu_indices(n, 1)
-    for d in range(6):
-        free[d][iu] = upper[d][iu]
-        free[d ^ 1].T[iu] = upper[d][iu]
+    free = random_free(n, rng, 0.8)
     C = np.triu(rng.integers(0, 13, (n, n)) * (rng.random((n, n)) < 0.6), 1)
     C = C + C.T
     ins = np.triu(rng.random((n, n)) < 0.3, 1) & (C > 0)

@@ -21,11 +21,7 @@ from asgen.relations import compute_relations
 from asgen.relations.values import Relations
 from asgen.synth.relations import lock_parts, random_relations
 from assemblies import caged_block, stacked_boxes
-
-
-def block(free, k, d, j):
-    """Part k moved along direction d hits part j (and j moved the other way hits k)."""
-    free[d, k, j] = free[d ^ 1, j, k] = False
+from reference import block, random_free
 
 
 def relations(free, C=None):
@@ -97,16 +93,6 @@ def test_feasible_products_return_none_and_give_a_sequence(seed):
         assert bool(evaluate(rel, order, dirs, connected=connected).feasible[0])
 
 
-def random_blocking(n, rng, p_free):
-    upper = rng.random((6, n, n)) < p_free
-    free = np.ones((6, n, n), bool)
-    iu = np.triu_indices(n, 1)
-    for d in range(6):
-        free[d][iu] = upper[d][iu]
-        free[d ^ 1].T[iu] = upper[d][iu]
-    return free
-
-
 def sequence_exists(free):
     """Brute force over all orders: each part free, in some direction, against all earlier."""
     n = free.shape[1]
@@ -120,7 +106,7 @@ def sequence_exists(free):
 def test_smallest_lock_equals_brute_force(seed):
     rng = np.random.default_rng(seed)
     n = int(rng.integers(3, 8))
-    free = random_blocking(n, rng, p_free=float(rng.uniform(0.2, 0.6)))
+    free = random_free(n, rng, p_free=float(rng.uniform(0.2, 0.6)))
     locked_sets = [
         s
         for size in range(2, n + 1)
@@ -140,7 +126,7 @@ def test_smallest_lock_equals_brute_force(seed):
 def test_connected_sequence_search_agrees_with_exact_front(seed):
     rng = np.random.default_rng(100 + seed)
     n = int(rng.integers(3, 8))
-    free = random_blocking(n, rng, p_free=0.7)
+    free = random_free(n, rng, p_free=0.7)
     C = np.triu((rng.random((n, n)) < 0.45) * 5, 1)
     rel = relations(free, C + C.T)
     found = find_sequence(rel, connected=True)

@@ -11,15 +11,9 @@ from asgen.errors import PlanError
 from asgen.planning.fitness import evaluate, fewest_changes, order_terms, reference_point
 from asgen.planning.population import initial_population
 from asgen.relations.values import Relations
-from reference import random_precedence, scalar_evaluation
+from reference import block, random_precedence, scalar_evaluation
 
 X_POS, X_NEG, Y_POS, Y_NEG, Z_POS, Z_NEG = range(6)
-
-
-def block(free: np.ndarray, d: int, i: int, j: int) -> None:
-    """Part i moving along d hits part j (and j moving the opposite way hits i)."""
-    free[d, i, j] = False
-    free[d ^ 1, j, i] = False
 
 
 @pytest.fixture
@@ -28,10 +22,10 @@ def peg_model() -> Relations:
     peg; nut 3 over the peg (the peg is inserted into the nut)."""
     free = np.ones((6, 4, 4), bool)
     for d in (X_POS, X_NEG, Y_POS, Y_NEG, Z_NEG):
-        block(free, d, 1, 0)
-    block(free, Z_NEG, 2, 0)
+        block(free, 1, d, 0)
+    block(free, 2, Z_NEG, 0)
     for d in (X_POS, X_NEG, Y_POS, Y_NEG):
-        block(free, d, 3, 1)
+        block(free, 3, d, 1)
     C = np.zeros((4, 4), int)
     C[0, 1] = C[1, 0] = 10
     C[0, 2] = C[2, 0] = 5
@@ -198,9 +192,9 @@ def test_initial_population_is_guided_by_interference():
     """
     free = np.ones((6, 3, 3), bool)
     for d in (X_POS, X_NEG, Y_POS, Y_NEG, Z_NEG):
-        block(free, d, 1, 0)
-    block(free, Z_NEG, 2, 0)
-    block(free, Z_POS, 1, 2)
+        block(free, 1, d, 0)
+    block(free, 2, Z_NEG, 0)
+    block(free, 1, Z_POS, 2)
     rel = Relations.from_matrices(
         ["base", "peg", "cap"], free, C=[[0, 10, 5], [10, 0, 4], [5, 4, 0]]
     )

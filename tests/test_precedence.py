@@ -23,12 +23,7 @@ from asgen.relations import Relations, compute_relations
 from asgen.synth.drive_units import belt_drive, build_drive_unit, chain_drive, rubber_band_drive
 from asgen.synth.relations import random_relations
 from conftest import real_model
-from reference import random_precedence, scalar_evaluation
-
-
-def block(free, k, d, j):
-    """Part k moved along direction d hits part j (and j moved the other way hits k)."""
-    free[d, k, j] = free[d ^ 1, j, k] = False
+from reference import block, random_free, random_precedence, scalar_evaluation
 
 
 def chain(before_pairs, n=3):
@@ -119,12 +114,7 @@ def test_precedence_alone_can_break_the_connected_rule():
 def test_sequence_search_agrees_with_exact_front_under_precedence(seed):
     rng = np.random.default_rng(300 + seed)
     n = int(rng.integers(3, 8))
-    upper = rng.random((6, n, n)) < 0.75
-    free = np.ones((6, n, n), bool)
-    iu = np.triu_indices(n, 1)
-    for d in range(6):
-        free[d][iu] = upper[d][iu]
-        free[d ^ 1].T[iu] = upper[d][iu]
+    free = random_free(n, rng, 0.75)
     C = np.triu((rng.random((n, n)) < 0.5) * 5, 1)
     rel = random_precedence(
         Relations.from_matrices([f"p{k}" for k in range(n)], free, C + C.T), rng, rate=0.3

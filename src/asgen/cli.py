@@ -100,7 +100,6 @@ def write_files(files: dict[Path, str]) -> None:
 
 def _print_warnings(warnings: tuple[str, ...], limit: int = 4) -> None:
     """Print the first warnings; all of them are kept in relations.json ("warnings")."""
-    warnings = tuple(dict.fromkeys(warnings))  # the loader and the relations may both say it
     for line in warnings[:limit]:
         err.print(Text.assemble(("warning: ", "yellow"), line), soft_wrap=True)
     if len(warnings) > limit:
@@ -127,7 +126,7 @@ ContactTolerance = Annotated[
 
 @app.command()
 def relations(
-    model: Annotated[Path, typer.Argument(help="A folder of part meshes, or one CAD file.")],
+    model: ModelArgument,
     output: Annotated[
         Path, typer.Option("-o", "--output", help="Where to write relations.json.")
     ] = Path("relations.json"),
@@ -135,17 +134,12 @@ def relations(
     contact_tolerance: ContactTolerance = None,
 ) -> None:
     """Compute the part-pair relations of MODEL and write relations.json."""
-    from asgen.model import load_assembly
-    from asgen.relations import RelationOptions, compute_relations
     from asgen.relations.io import relations_to_json
 
     start = time.perf_counter()
-    assembly = load_assembly(model)
-    options = RelationOptions(up=up, contact_tolerance=contact_tolerance)
     with progress_bar() as progress:
-        rel = compute_relations(assembly, options, progress=progress)
+        rel = _relations_of(model, progress, up, contact_tolerance)
     write_files({output: relations_to_json(rel)})
-    _print_warnings(assembly.warnings + rel.warnings)
     print_relations_summary(rel, time.perf_counter() - start)
     out.print(f"wrote {output}")
 
@@ -233,7 +227,7 @@ def _relations_of(
     assembly = load_assembly(model)
     options = RelationOptions(up=up, contact_tolerance=contact_tolerance)
     rel = compute_relations(assembly, options, progress=progress)
-    _print_warnings(assembly.warnings + rel.warnings)
+    _print_warnings(rel.warnings)  # the loader's warnings are among them
     return rel
 
 
