@@ -92,7 +92,7 @@ def balance(
     """
     from scipy.optimize import nnls
 
-    blocks = _blocks(points, normals, centre, size, friction, margin, cone_edges)
+    blocks = balance_blocks(points, normals, centre, size, friction, margin, cone_edges)
     if blocks is None:
         return None
     target = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
@@ -135,7 +135,7 @@ def least_force_balance(
     from scipy.optimize import linprog
     from scipy.sparse import block_diag
 
-    blocks = _blocks(points, normals, centre, size, friction, margin, cone_edges)
+    blocks = balance_blocks(points, normals, centre, size, friction, margin, cone_edges)
     if blocks is None:
         return None
     m = blocks[0].shape[1]
@@ -152,7 +152,7 @@ def least_force_balance(
     return _loads(np.asarray(result.x, np.float64).reshape(len(blocks), m), len(points))
 
 
-def _blocks(
+def balance_blocks(
     points: npt.NDArray[np.float64],
     normals: npt.NDArray[np.float64],
     centre: npt.NDArray[np.float64],

@@ -87,13 +87,13 @@ class TableStability:
         o = np.atleast_2d(np.asarray(orders, np.int64))
         p, n = o.shape
         g = self.geometry
-        weight = self._weights()[o]
-        mass = np.cumsum(weight, axis=1)
-        moment = np.cumsum(weight[:, :, None] * g.centre[o][:, :, :2], axis=1)
+        w = self._weights()
+        mass = np.cumsum(w[o], axis=1)
+        moment = np.cumsum((w[:, None] * g.centre[:, :2])[o], axis=1)
         com = moment / mass[:, :, None]
-        lo = np.minimum.accumulate(g.bounds[o, 0], axis=1)
-        hi = np.maximum.accumulate(g.bounds[o, 1], axis=1)
-        size = np.linalg.norm(hi - lo, axis=2)
+        span = np.maximum.accumulate(g.bounds[:, 1][o], axis=1)
+        span -= np.minimum.accumulate(g.bounds[:, 0][o], axis=1)
+        size = np.sqrt(np.einsum("psx,psx->ps", span, span))
         key = np.bitwise_or.accumulate(self._bits()[o], axis=1)
         return self.stands(com.reshape(-1, 2), size.reshape(-1), key.reshape(-1)).reshape(p, n)
 
@@ -143,26 +143,21 @@ class TableStability:
         Bit t of ``key``: table part ``table_parts[t]`` is placed; 0: not on the table (does
         not stand).
         """
-        out = np.ones(len(com), bool)
-        delta = self.margin * size
-        present = (
-            np.unique(key) if key.max(initial=0) >= 1 << 16 else np.flatnonzero(np.bincount(key))
-        )
-        for subset in present.tolist():
-            rows = key == subset if len(present) > 1 else slice(None)
-            if subset == 0:  # nothing placed reaches the table: held in the air
-                out[rows] = False
-                continue
-            planes = self._hull(int(subset))
+        out = np.zeros(len(com), bool)  # subset 0: nothing placed reaches the table
+        rows = np.flatnonzero(key != 0)
+        if len(rows) == 0:
+            return out
+        rows = rows[np.argsort(key[rows], kind="stable")]
+        ordered = key[rows]
+        cuts = np.flatnonzero(ordered[1:] != ordered[:-1]) + 1
+        for group in np.split(rows, cuts):
+            planes = self._hull(int(key[group[0]]))
             if planes is None:
-                out[rows] = False
-                continue
+                continue  # no area to stand on
             reach = np.abs(planes[:, :2]).max(axis=1)  # support function of the diamond
-            c, d, z = com[rows], delta[rows], 1e-9 * size[rows]
-            ok = np.ones(len(c), bool)
-            for (ax, ay, b), r in zip(planes.tolist(), reach.tolist(), strict=True):
-                ok &= c[:, 0] * ax + c[:, 1] * ay + b + d * r <= z
-            out[rows] = ok
+            slack = com[group] @ planes[:, :2].T + planes[:, 2]
+            slack += (self.margin * size[group])[:, None] * reach[None, :]
+            out[group] = (slack <= (1e-9 * size[group])[:, None]).all(axis=1)
         return out
 
     def _hull(self, subset: int) -> npt.NDArray[np.float64] | None:

@@ -61,6 +61,7 @@ import numpy.typing as npt
 from asgen.arrays import readonly
 from asgen.errors import PlanError
 from asgen.planning.balance import balance, least_force_balance
+from asgen.planning.part_balance import PartBalance, PartContacts
 from asgen.planning.stability import TableStability
 from asgen.relations.support import ContactSummary, SupportGeometry
 
@@ -173,14 +174,16 @@ class _FlatTable:
     """Support flags of every part over every set of its placed neighbours, filled on demand.
 
     The neighbour lists of all parts side by side: entry c says that part ``part[c]`` has
-    neighbour ``neighbour[c]``, whose placement adds ``spread[c, part[c]]`` (a power of two)
-    to that part's key. ``flags[offset[k] + key]`` is -1 (not yet known), 0 or 1 for the
-    parts with at most ``_TABLE_BITS`` neighbours (``small``); the others use ``_memo``.
+    neighbour ``neighbour[c]``, whose placement sets bit ``bit[c]`` of that part's key
+    (``keys``). ``flags[offset[k] + key]`` is -1 (not yet known), 0 or 1 for the parts with
+    at most ``_TABLE_BITS`` neighbours (``small``); the others ask their ``PartBalance``.
     """
 
     neighbour: npt.NDArray[np.int64]  # (D,)
     part: npt.NDArray[np.int64]  # (D,)
-    spread: npt.NDArray[np.float64]  # (D, n): 2**bit in the column of its part
+    bit: npt.NDArray[np.int64]  # (D,)
+    starts: npt.NDArray[np.int64]  # start in (D,) of each part with neighbours
+    degree: npt.NDArray[np.int64]  # (n,)
     small: npt.NDArray[np.bool_]  # (n,)
     offset: npt.NDArray[np.int64]  # (n,)
     flags: npt.NDArray[np.int8]
@@ -193,12 +196,19 @@ class _FlatTable:
         neighbour = np.concatenate([*neighbours, np.zeros(0, np.int64)])
         part = np.repeat(np.arange(n), degree)
         bit = np.concatenate([np.arange(d) for d in degree.tolist()] + [np.zeros(0, np.int64)])
-        spread = np.zeros((len(neighbour), n))
-        keep = small[part]
-        spread[np.flatnonzero(keep), part[keep]] = 2.0 ** bit[keep]
+        starts = (np.cumsum(degree) - degree)[degree > 0]
         sizes = np.where(small, 1 << np.minimum(degree, _TABLE_BITS), 0)
         offset = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-        return cls(neighbour, part, spread, small, offset, np.full(int(sizes.sum()), -1, np.int8))
+        flags = np.full(int(sizes.sum()), -1, np.int8)
+        return cls(neighbour, part, bit, starts, degree, small, offset, flags)
+
+    def keys(self, bits: npt.NDArray[np.bool_]) -> npt.NDArray[np.int64]:
+        """``(r, n)`` each part's key from placed flags ``(r, D)`` (exact to 62 neighbours)."""
+        out = np.zeros((len(bits), len(self.degree)), np.int64)
+        if len(self.starts) and len(bits):
+            values = np.where(bits, np.left_shift(1, np.minimum(self.bit, 62)), 0)
+            out[:, self.degree > 0] = np.add.reduceat(values, self.starts, axis=1)
+        return out
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -249,8 +259,9 @@ class SupportChecker:
     _neighbours: tuple[npt.NDArray[np.int64], ...] = field(repr=False)
     _flat: _FlatTable = field(repr=False)
     _stability: TableStability = field(repr=False)
-    _memo: dict[tuple[int, int], bool] = field(default_factory=dict, repr=False)
+    _parts: dict[int, PartBalance] = field(default_factory=dict, repr=False)
     _carriers: dict[tuple[int, int], StepSupport] = field(default_factory=dict, repr=False)
+    infer: bool = field(default=True, repr=False)
 
     @classmethod
     def of(
@@ -258,6 +269,7 @@ class SupportChecker:
         geometry: SupportGeometry,
         kinds: Iterable[str] | None = None,
         options: SupportOptions | None = None,
+        infer: bool = True,
     ) -> SupportChecker:
         """Prepare the contacts of each part with the bodies that may support it.
 
@@ -270,6 +282,9 @@ class SupportChecker:
             None: all rigid.
         options : SupportOptions or None
             None for the defaults.
+        infer : bool
+            Decide a part's support from its earlier balances where they prove it
+            (``asgen.planning.part_balance``); False solves every balance (a reference).
         """
         n = geometry.n
         kinds = tuple(kinds) if kinds is not None else ("rigid",) * n
@@ -299,6 +314,7 @@ class SupportChecker:
             neighbours,
             _FlatTable.of(neighbours),
             TableStability(geometry, options.margin),
+            infer=infer,
         )
 
     @property
@@ -335,12 +351,38 @@ class SupportChecker:
         return sum(1 << b for b, j in enumerate(self._neighbours[k].tolist()) if j in fixed)
 
     def _supported(self, k: int, local: int) -> bool:
-        """Whether k is supported by the neighbours in bit mask ``local`` (memoised)."""
-        key = (k, local)
-        found = self._memo.get(key)
+        """Whether k is supported by the neighbours in bit mask ``local`` (memoised).
+
+        A deformable part is once it touches something fixed; a rigid part by its balance,
+        decided from earlier balances where they prove it (``PartBalance``).
+        """
+        if self.deformable[k] and self.options.deformable_supported:
+            return local != 0 or self._table[k] is not None
+        return self._part(k).supported(local)
+
+    def _part(self, k: int) -> PartBalance:
+        """Return the balance of rigid part k over its neighbour masks, built on first use."""
+        found = self._parts.get(k)
         if found is None:
-            found = self._memo[key] = self._balance(k, local) is not None
+            every = (1 << len(self._bodies[k])) - 1
+            points, normals, owner = self._contacts(k, every)
+            bit = np.searchsorted(self._neighbours[k], owner)
+            contacts = PartContacts(
+                points,
+                normals,
+                np.where(owner < 0, -1, bit),
+                self.geometry.centre[k],
+                self._size(k),
+            )
+            o = self.options
+            found = PartBalance(contacts, o.friction, o.margin, o.cone_edges, self.infer)
+            self._parts[k] = found
         return found
+
+    @property
+    def solves(self) -> int:
+        """Balances solved so far (the rest were decided from them, or memoised)."""
+        return sum(part.solves for part in self._parts.values())
 
     def _contacts(
         self, k: int, local: int
@@ -410,10 +452,10 @@ class SupportChecker:
         """``(r, n)`` supported flags from placed flags ``(r, D)`` of the flat neighbour list."""
         flat = self._flat
         out = np.zeros((len(bits), self.n), bool)
+        keys = flat.keys(bits)
         small = np.flatnonzero(flat.small)
         if len(small):
-            keys = np.rint(bits.astype(float) @ flat.spread[:, small]).astype(np.int64)
-            index = flat.offset[small][None, :] + keys
+            index = flat.offset[small][None, :] + keys[:, small]
             found = flat.flags[index]
             if (found < 0).any():
                 for at in np.unique(index[found < 0]).tolist():
@@ -422,9 +464,12 @@ class SupportChecker:
                 found = flat.flags[index]
             out[:, small] = found == 1
         for k in np.flatnonzero(~flat.small).tolist():
-            columns = flat.part == k
-            rows, inverse = np.unique(bits[:, columns], axis=0, return_inverse=True)
-            locals_ = [sum(1 << b for b, on in enumerate(row) if on) for row in rows.tolist()]
+            if flat.degree[k] <= 62:
+                rows, inverse = np.unique(keys[:, k], return_inverse=True)
+                locals_ = rows.tolist()
+            else:
+                rows, inverse = np.unique(bits[:, flat.part == k], axis=0, return_inverse=True)
+                locals_ = [sum(1 << b for b, on in enumerate(row) if on) for row in rows.tolist()]
             flags = np.array([self._supported(k, local) for local in locals_], bool)
             out[:, k] = flags[inverse.reshape(-1)]
         return out
