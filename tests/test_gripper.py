@@ -77,17 +77,27 @@ def test_push_rods_are_manual_steps_after_their_horns(gripper: tuple[Assembly, R
             assert not rel.free[:, i, rel.index(hook)].any()
 
 
-def test_up_axis_ignores_small_parts(gripper: tuple[Assembly, Relations]) -> None:
+def test_up_axis_is_the_pose_it_stands_in(gripper: tuple[Assembly, Relations]) -> None:
+    """The hull's widest faces snap to -y (3556 mm^2, tilted 28 degrees from it) and -x
+    (2949 mm^2, 9 degrees), but on the horizontal table of those frames the gripper touches
+    down on four finger plates' edges (-y) or one plate's corner (-x) and tips over. The one
+    pose it stands in is upside down on its two base plates, -z up (their 871 mm^2 hull
+    face); so the support under gravity has a table to build on."""
     assembly, rel = gripper
-    assert rel.frame.up == "-y" and rel.up_choice is not None
-    assert rel.up_choice.runner_up is not None and rel.up_choice.runner_up[0] == "-x"
+    assert rel.frame.up == "-z" and rel.up_choice is not None
+    assert [up for up, _ in rel.up_choice.poses] == ["-z"] and rel.up_choice.runner_up is None
+    assert rel.support is not None
+    assert sorted(rel.names[k] for k in rel.support.table_parts) == [
+        "Laserteil 1:1",
+        "Laserteil 1:2",
+    ]
     meshes = [p.mesh for p in assembly.parts]
     names = assembly.names
     for drop in ("M2x10", "M2 Nut", "M3 Washer", "Druckstange"):
         kept = [m for m, n in zip(meshes, names, strict=True) if not n.startswith(drop)]
-        assert choose_up(kept, "+z").up == "-y", drop
-    # Without leaving small parts out, the screws standing out of the outline decide (+x).
-    assert choose_up(meshes, "+z", small_part=0.0).up == "+x"
+        assert choose_up(kept, "+z").up == "-z", drop
+    # Counting small parts too, the screws standing out of the outline tip no other pose up.
+    assert choose_up(meshes, "+z", small_part=0.0).up == "-z"
 
 
 SERVO = "SG90 - Micro Servo 9g - Tower Pro"
@@ -107,7 +117,7 @@ def test_gripper_plans_end_to_end_without_settings(tmp_path: Path) -> None:
     result = run_asgen("plan", step, "-o", out, "--no-report", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "needs a rotation to assemble" in result.stdout
-    assert "read as fasteners" in result.stdout and "--up -x" in result.stdout
+    assert "read as fasteners" in result.stdout and "-z: the widest stable face" in result.stdout
     data = json.loads((out / "plan.json").read_text())
     final = sum(h["feasible"][-1] for h in data["history"])
     population = data["options"]["population"] or len(data["model"]["parts"]) - 2

@@ -162,7 +162,7 @@ def relations_from(prepared: PreparedAssembly, progress: Progress | None = None)
     up_choice = None
     if not (options.up or assembly.up):
         unit_meshes, size = _frame_meshes(assembly, parts)
-        chosen = choose_up(unit_meshes, assembly.native_up)
+        chosen = choose_up(unit_meshes, assembly.native_up, tolerance=tol.contact / size)
         # the poses' face areas back in model units
         poses = tuple((up, area * size**2) for up, area in chosen.poses)
         up_choice = dataclasses.replace(chosen, poses=poses)

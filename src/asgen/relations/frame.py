@@ -19,6 +19,8 @@ _LABELS = ("+x", "-x", "+y", "-y", "+z", "-z")
 SMALL_PART = 0.15
 #: The file's own up axis is kept when its stable face is at least this share of the widest.
 NATIVE_MARGIN = 1 / 3
+#: Vertices this close (share of the diagonal) to the lowest plane touch the table, by default.
+FOOTPRINT_TOLERANCE = 5e-4
 #: Order among poses with equally wide faces (a cube rests with +z up).
 _PREFERENCE = ("+z", "+y", "+x", "-x", "-y", "-z")
 
@@ -38,7 +40,10 @@ def find_up_axis(meshes: Sequence[trimesh.Trimesh]) -> str:
 
 
 def choose_up(
-    meshes: Sequence[trimesh.Trimesh], native: str | None = None, small_part: float = SMALL_PART
+    meshes: Sequence[trimesh.Trimesh],
+    native: str | None = None,
+    small_part: float = SMALL_PART,
+    tolerance: float | None = None,
 ) -> UpChoice:
     """Choose the up axis among the product's stable resting poses.
 
@@ -54,6 +59,15 @@ def choose_up(
     of the product's diagonal are left out of the hull and the centre of mass, so adding
     or removing a screw does not turn the product over (unless every part is that small).
 
+    A hull face snaps to an axis up to 45 degrees away, but the assembly frame is that
+    axis and the table the horizontal plane through the product's lowest point
+    (``asgen.relations.mass.find_table``): a face tilted in that frame is not what the
+    product stands on. So the poses kept are those that *stand in their frame*: the
+    vertices (small parts left out, as the table leaves them out) within ``tolerance`` of
+    the lowest plane along the axis span a polygon that the centre of mass projects into.
+    Where no widest face stands, the axes whose footprint stands are the poses (with the
+    footprint's area); where none stands at all, the poses are the widest faces as above.
+
     Parameters
     ----------
     meshes : sequence of trimesh.Trimesh
@@ -62,6 +76,9 @@ def choose_up(
         The up axis the file's format implies, if any.
     small_part : float
         Share of the product's diagonal below which a part is left out (0: none is).
+    tolerance : float or None
+        Vertices this close above the lowest plane touch the table (the contact
+        tolerance); None: ``FOOTPRINT_TOLERANCE`` of the diagonal.
 
     Returns
     -------
@@ -113,6 +130,15 @@ def choose_up(
     for k in np.flatnonzero(stable):
         label = _snap(-normal[k])
         widest[label] = max(widest.get(label, 0.0), float(area[k]))
+    # The frame is axis-aligned and the table horizontal in it (asgen.relations.mass): a
+    # pose counts where the product (small parts left out) stands on that table.
+    gap = FOOTPRINT_TOLERANCE * diagonal if tolerance is None else tolerance
+    footprints = {label: _footprint(vertices, centre, label, gap) for label in _LABELS}
+    standing = {label: a for label, a in widest.items() if footprints[label][1]}
+    if not standing:  # no widest face is flat in its axis frame: the flat footprints
+        standing = {label: a for label, (a, stands) in footprints.items() if stands}
+    if standing:
+        widest = standing
     top = max(widest.values())
     poses = tuple(
         sorted(
@@ -125,6 +151,33 @@ def choose_up(
     return UpChoice(up=up, rule=rule, poses=poses, native=native, ignored=int((~keep).sum()))
 
 
+def _footprint(
+    vertices: npt.NDArray[np.float64],
+    com: npt.NDArray[np.float64],
+    label: str,
+    gap: float,
+) -> tuple[float, bool]:
+    """Area of the footprint with ``label`` up, and whether the product stands on it.
+
+    The footprint is the convex hull, across the axis, of the ``vertices`` within ``gap`` of
+    the lowest plane along the axis; the product stands when its centre
+    of mass ``com`` projects into it by more than ``gap``.
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    axis = _LABELS.index(label) // 2
+    sign = 1.0 if label[0] == "+" else -1.0
+    height = sign * vertices[:, axis]
+    low = vertices[height <= height.min() + gap]
+    across = [a for a in range(3) if a != axis]
+    try:
+        hull = ConvexHull(low[:, across])
+    except (QhullError, ValueError):  # fewer than three points, or all on a line
+        return 0.0, False
+    inside = bool((hull.equations[:, :2] @ com[across] + hull.equations[:, 2] <= -gap).all())
+    return float(hull.volume), inside
+
+
 def _unit(v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     length = float(np.linalg.norm(v))
     return v / length if length > 0 else v
@@ -133,6 +186,7 @@ def _unit(v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
 def _centre_of_mass(
     meshes: Sequence[trimesh.Trimesh], hull: trimesh.Trimesh
 ) -> npt.NDArray[np.float64]:
+    """Volume-weighted centre of the closed meshes; else the hull's."""
     weights, centres = [], []
     for mesh in meshes:
         volume, centre = _solid(mesh)
