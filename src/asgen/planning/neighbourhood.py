@@ -28,6 +28,7 @@ from asgen.directions import DOWN
 from asgen.errors import PlanError
 from asgen.planning.fitness import evaluate
 from asgen.planning.holds import with_holds
+from asgen.planning.move_holds import move_holds
 from asgen.planning.support import SupportChecker
 from asgen.relations.values import Relations
 
@@ -252,7 +253,7 @@ def score_moves(
         counted = np.full(n * n, n, np.int64)
         if len(wanted):
             i_all, j_all = np.divmod(wanted, n)
-            counted[wanted] = checker.holds(o[move_gathers(i_all, j_all, n)]).holds
+            counted[wanted] = move_holds(checker, o, i_all, j_all)
         moved = counted.reshape(n, n)
         own_holds = float(checker.holds(o[None]).holds[0])  # the plan itself
         points = np.concatenate([points, -np.where(feasible, moved, n)[..., None]], axis=2)

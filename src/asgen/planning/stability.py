@@ -22,6 +22,63 @@ import numpy.typing as npt
 from asgen.errors import PlanError
 from asgen.relations.support import SupportGeometry
 
+#: Bits of the fixed-point masses and centres (``FixedMass``).
+_FIXED_BITS = 24
+#: Most parts whose fixed-point moments sum without overflow (2**63 / 2**(2 * 24)).
+_MAX_PARTS = 1 << 15
+
+
+@dataclass(frozen=True, slots=True)
+class FixedMass:
+    """Masses and moments in fixed point, so that a set's centre does not depend on the order.
+
+    A sum of floats depends on the order of its terms; the stability of a set of parts must
+    not (it is a property of the set, and a single-part move is scored from its parent's
+    sums: ``asgen.planning.move_holds``). So masses are integers, ``2**24`` for the heaviest
+    part and at least 1 for any, and centres integers over ``2**24`` steps of the product's
+    extent: sums of them are exact in any order.
+
+    Parameters
+    ----------
+    mass : (n,) int64
+        Fixed-point masses.
+    moment : (n, 2) int64
+        ``mass`` times the fixed-point x, y of each centre.
+    origin : (2,) float
+        The model point of fixed-point centre 0.
+    step : float
+        The model length of one fixed-point step.
+    """
+
+    mass: npt.NDArray[np.int64]
+    moment: npt.NDArray[np.int64]
+    origin: npt.NDArray[np.float64]
+    step: float
+
+    @classmethod
+    def of(cls, weights: npt.NDArray[np.float64], centres: npt.NDArray[np.float64]) -> FixedMass:
+        """Quantise ``weights (n,)`` (positive) and horizontal ``centres (n, 2)``."""
+        unit = float(1 << _FIXED_BITS)
+        mass = np.maximum(np.rint(weights / weights.max(initial=1e-300) * unit), 1).astype(np.int64)
+        origin = centres.min(axis=0) if len(centres) else np.zeros(2)
+        extent = float((centres - origin).max(initial=0.0)) if len(centres) else 0.0
+        step = (extent or 1.0) / unit
+        at = np.rint((centres - origin) / step).astype(np.int64)
+        return cls(mass, mass[:, None] * at, origin, step)
+
+    def centre(
+        self, mass: npt.NDArray[np.int64], moment: npt.NDArray[np.int64]
+    ) -> npt.NDArray[np.float64]:
+        """Model x, y of the centres of sets with summed ``mass (...)`` and ``moment (..., 2)``."""
+        share = moment / np.maximum(mass, 1)[..., None]
+        return self.origin + share * self.step
+
+
+def diagonal(span: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """Length of bounds' spans ``(..., 3)``, summed in one fixed order whatever the shape."""
+    x, y, z = span[..., 0], span[..., 1], span[..., 2]
+    return np.sqrt(x * x + y * y + z * z)
+
 
 @dataclass(frozen=True, slots=True, eq=False)
 class TableStability:
@@ -57,10 +114,19 @@ class TableStability:
     geometry: SupportGeometry
     margin: float
     _hulls: dict[int, npt.NDArray[np.float64] | None] = field(default_factory=dict, repr=False)
+    _fixed: list[FixedMass] = field(default_factory=list, repr=False)
 
     def __post_init__(self) -> None:
         if len(self.geometry.table_parts) > 62:
             raise PlanError("more than 62 parts rest on the table; stability keys overflow")
+        if self.geometry.n > _MAX_PARTS:
+            raise PlanError(f"more than {_MAX_PARTS} parts: the stability sums overflow")
+
+    def masses(self) -> FixedMass:
+        """Return the parts' masses and moments in fixed point (``FixedMass``), made once."""
+        if not self._fixed:
+            self._fixed.append(FixedMass.of(self._weights(), self.geometry.centre[:, :2]))
+        return self._fixed[0]
 
     def _weights(self) -> npt.NDArray[np.float64]:
         """Masses, a part that weighs nothing counting a billionth of the heaviest.
@@ -87,15 +153,14 @@ class TableStability:
         o = np.atleast_2d(np.asarray(orders, np.int64))
         p, n = o.shape
         g = self.geometry
-        w = self._weights()
-        mass = np.cumsum(w[o], axis=1)
-        moment = np.cumsum((w[:, None] * g.centre[:, :2])[o], axis=1)
-        com = moment / mass[:, :, None]
+        fixed = self.masses()
+        com = fixed.centre(np.cumsum(fixed.mass[o], axis=1), np.cumsum(fixed.moment[o], axis=1))
         span = np.maximum.accumulate(g.bounds[:, 1][o], axis=1)
         span -= np.minimum.accumulate(g.bounds[:, 0][o], axis=1)
-        size = np.sqrt(np.einsum("psx,psx->ps", span, span))
         key = np.bitwise_or.accumulate(self._bits()[o], axis=1)
-        return self.stands(com.reshape(-1, 2), size.reshape(-1), key.reshape(-1)).reshape(p, n)
+        return self.stands(com.reshape(-1, 2), diagonal(span).reshape(-1), key.reshape(-1)).reshape(
+            p, n
+        )
 
     def after(self, masks: npt.ArrayLike) -> npt.NDArray[np.bool_]:
         """``(L, n) bool``: placed set ``masks[l]`` (bit j: part j) with part k added stands.
@@ -106,30 +171,26 @@ class TableStability:
         g = self.geometry
         n = g.n
         members = ((m[:, None] >> np.arange(n, dtype=np.int64)[None, :]) & 1).astype(bool)
-        share = np.where(members, 1.0, 0.0)
-        w = self._weights()
-        weighted = w[:, None] * g.centre[:, :2]
-        added = np.where(members, 0.0, 1.0)  # a part already placed is not added twice
-        mass = (share @ w)[:, None] + added * w[None, :]  # (L, n)
-        moment = (share @ weighted)[:, None, :] + added[:, :, None] * weighted[None]
-        com = moment / mass[:, :, None]
+        share = members.astype(np.int64)
+        fixed = self.masses()
+        added = 1 - share  # a part already placed is not added twice
+        mass = (share @ fixed.mass)[:, None] + added * fixed.mass[None, :]  # (L, n)
+        moment = (share @ fixed.moment)[:, None, :] + added[:, :, None] * fixed.moment[None]
+        com = fixed.centre(mass, moment)
         lo = np.full((len(m), 3), np.inf)
         hi = np.full((len(m), 3), -np.inf)
         for j in range(n):  # bounds of each placed set, part by part
             np.minimum(lo, np.where(members[:, j, None], g.bounds[j, 0], np.inf), out=lo)
             np.maximum(hi, np.where(members[:, j, None], g.bounds[j, 1], -np.inf), out=hi)
-        square = np.zeros((len(m), n))
-        for x in range(3):  # diagonal of the bounds of each set with each part added
-            span = np.maximum(hi[:, x, None], g.bounds[None, :, 1, x]) - np.minimum(
-                lo[:, x, None], g.bounds[None, :, 0, x]
-            )
-            square += span * span
+        span = np.maximum(hi[:, None, :], g.bounds[None, :, 1]) - np.minimum(
+            lo[:, None, :], g.bounds[None, :, 0]
+        )  # the bounds of each set with each part added
         bit = self._bits()
         base = np.zeros(len(m), np.int64)
         for t, part in enumerate(g.table_parts.tolist()):
             base |= ((m >> part) & 1) << t
         key = base[:, None] | bit[None, :]
-        stands = self.stands(com.reshape(-1, 2), np.sqrt(square).reshape(-1), key.reshape(-1))
+        stands = self.stands(com.reshape(-1, 2), diagonal(span).reshape(-1), key.reshape(-1))
         return stands.reshape(len(m), n)
 
     def stands(
@@ -155,7 +216,8 @@ class TableStability:
             if planes is None:
                 continue  # no area to stand on
             reach = np.abs(planes[:, :2]).max(axis=1)  # support function of the diamond
-            slack = com[group] @ planes[:, :2].T + planes[:, 2]
+            c = com[group]  # elementwise, not a matrix product: the same bits in any grouping
+            slack = c[:, :1] * planes[None, :, 0] + c[:, 1:] * planes[None, :, 1] + planes[:, 2]
             slack += (self.margin * size[group])[:, None] * reach[None, :]
             out[group] = (slack <= (1e-9 * size[group])[:, None]).all(axis=1)
         return out

@@ -61,103 +61,16 @@ import numpy.typing as npt
 from asgen.arrays import readonly
 from asgen.errors import PlanError
 from asgen.planning.balance import balance, least_force_balance
+from asgen.planning.neighbour_table import MASK_BITS, NeighbourTable
 from asgen.planning.part_balance import PartBalance, PartContacts
 from asgen.planning.stability import TableStability
+from asgen.planning.support_values import Holds, StepSupport, SupportOptions
 from asgen.relations.support import ContactSummary, SupportGeometry
+
+__all__ = ["Holds", "StepSupport", "SupportChecker", "SupportOptions", "count_holds"]
 
 #: A contact carries load when its force exceeds this share of the total.
 _LOAD_SHARE = 1e-6
-#: Parts with at most this many neighbours keep their flags in a table of 2**d entries.
-_TABLE_BITS = 16
-
-
-@dataclass(frozen=True, slots=True)
-class SupportOptions:
-    """How support under gravity is decided (module docstring).
-
-    Parameters
-    ----------
-    friction : float
-        Coulomb friction coefficient at every contact; 0 (default) ignores friction, the
-        conservative choice.
-    margin : float
-        Share of the part's (or the placed parts') size by which the centre of mass may
-        move and still be balanced; 0 gives the plain first-order test, in which a part
-        balanced on a point counts as supported.
-    cone_edges : int
-        Edges of the pyramid that replaces each friction cone (at least 3).
-    deformable_supported : bool
-        Deformable parts count as supported once placed onto a rigid part they touch (or
-        onto the table); False decides them by the balance as rigid parts.
-
-    Examples
-    --------
-    >>> SupportOptions(friction=0.5).friction
-    0.5
-    """
-
-    friction: float = 0.0
-    margin: float = 0.01
-    cone_edges: int = 8
-    deformable_supported: bool = True
-
-    def __post_init__(self) -> None:
-        for name in ("friction", "margin"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise PlanError(f"support option {name} must be a number, got {value!r}")
-            if not np.isfinite(value) or value < 0:
-                raise PlanError(f"support option {name} must be finite and >= 0, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        if self.margin >= 0.5:
-            raise PlanError(f"support option margin must be below 0.5, got {self.margin!r}")
-        edges = self.cone_edges
-        if isinstance(edges, bool) or not isinstance(edges, int) or edges < 3:
-            raise PlanError(f"support option cone_edges must be an integer >= 3, got {edges!r}")
-
-
-@dataclass(frozen=True, slots=True)
-class StepSupport:
-    """Whether a placed part is supported, and by what.
-
-    Parameters
-    ----------
-    supported : bool
-        Contact forces from the fixed bodies can balance its weight (module docstring).
-    parts : tuple of int
-        The placed parts that carry it, ascending (for a deformable part: the placed parts
-        it touches). Empty when it is not supported.
-    table : bool
-        The table carries it.
-    """
-
-    supported: bool
-    parts: tuple[int, ...] = ()
-    table: bool = False
-
-
-@dataclass(frozen=True, slots=True)
-class Holds:
-    """Holds of ``p`` sequences of ``n`` steps.
-
-    Parameters
-    ----------
-    holds : (p,) int
-        Steps that need a hold: ``(~supported | ~stable).sum(axis=1)``.
-    supported : (p, n) bool
-        Step k's part is supported by the parts placed before it and the table.
-    stable : (p, n) bool
-        The parts placed up to step k do not tip over on the table.
-    """
-
-    holds: npt.NDArray[np.int64]
-    supported: npt.NDArray[np.bool_]
-    stable: npt.NDArray[np.bool_]
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "holds", readonly(self.holds, np.int64))
-        object.__setattr__(self, "supported", readonly(self.supported, bool))
-        object.__setattr__(self, "stable", readonly(self.stable, bool))
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,48 +80,6 @@ class _Body:
     body: int  # part index, or -1 for the table
     points: npt.NDArray[np.float64]
     normals: npt.NDArray[np.float64]
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class _FlatTable:
-    """Support flags of every part over every set of its placed neighbours, filled on demand.
-
-    The neighbour lists of all parts side by side: entry c says that part ``part[c]`` has
-    neighbour ``neighbour[c]``, whose placement sets bit ``bit[c]`` of that part's key
-    (``keys``). ``flags[offset[k] + key]`` is -1 (not yet known), 0 or 1 for the parts with
-    at most ``_TABLE_BITS`` neighbours (``small``); the others ask their ``PartBalance``.
-    """
-
-    neighbour: npt.NDArray[np.int64]  # (D,)
-    part: npt.NDArray[np.int64]  # (D,)
-    bit: npt.NDArray[np.int64]  # (D,)
-    starts: npt.NDArray[np.int64]  # start in (D,) of each part with neighbours
-    degree: npt.NDArray[np.int64]  # (n,)
-    small: npt.NDArray[np.bool_]  # (n,)
-    offset: npt.NDArray[np.int64]  # (n,)
-    flags: npt.NDArray[np.int8]
-
-    @classmethod
-    def of(cls, neighbours: tuple[npt.NDArray[np.int64], ...]) -> _FlatTable:
-        n = len(neighbours)
-        degree = np.array([len(nb) for nb in neighbours], np.int64)
-        small = degree <= _TABLE_BITS
-        neighbour = np.concatenate([*neighbours, np.zeros(0, np.int64)])
-        part = np.repeat(np.arange(n), degree)
-        bit = np.concatenate([np.arange(d) for d in degree.tolist()] + [np.zeros(0, np.int64)])
-        starts = (np.cumsum(degree) - degree)[degree > 0]
-        sizes = np.where(small, 1 << np.minimum(degree, _TABLE_BITS), 0)
-        offset = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-        flags = np.full(int(sizes.sum()), -1, np.int8)
-        return cls(neighbour, part, bit, starts, degree, small, offset, flags)
-
-    def keys(self, bits: npt.NDArray[np.bool_]) -> npt.NDArray[np.int64]:
-        """``(r, n)`` each part's key from placed flags ``(r, D)`` (exact to 62 neighbours)."""
-        out = np.zeros((len(bits), len(self.degree)), np.int64)
-        if len(self.starts) and len(bits):
-            values = np.where(bits, np.left_shift(1, np.minimum(self.bit, 62)), 0)
-            out[:, self.degree > 0] = np.add.reduceat(values, self.starts, axis=1)
-        return out
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -257,7 +128,7 @@ class SupportChecker:
     _bodies: tuple[tuple[_Body, ...], ...] = field(repr=False)
     _table: tuple[_Body | None, ...] = field(repr=False)
     _neighbours: tuple[npt.NDArray[np.int64], ...] = field(repr=False)
-    _flat: _FlatTable = field(repr=False)
+    _flat: NeighbourTable = field(repr=False)
     _stability: TableStability = field(repr=False)
     _parts: dict[int, PartBalance] = field(default_factory=dict, repr=False)
     _carriers: dict[tuple[int, int], StepSupport] = field(default_factory=dict, repr=False)
@@ -312,7 +183,7 @@ class SupportChecker:
             ordered,
             tuple(table),
             neighbours,
-            _FlatTable.of(neighbours),
+            NeighbourTable.of(neighbours),
             TableStability(geometry, options.margin),
             infer=infer,
         )
@@ -321,6 +192,16 @@ class SupportChecker:
     def n(self) -> int:
         """Number of parts."""
         return self.geometry.n
+
+    @property
+    def table(self) -> NeighbourTable:
+        """The neighbour lists side by side, and the support flags found so far."""
+        return self._flat
+
+    @property
+    def stability(self) -> TableStability:
+        """Whether sets of placed parts stand on the table."""
+        return self._stability
 
     def neighbours(self, k: int) -> npt.NDArray[np.int64]:
         """Return the rigid parts whose contact may support part k, ascending."""
@@ -448,6 +329,37 @@ class SupportChecker:
         flat = self._flat
         return self._supported_rows((m[:, None] >> flat.neighbour[None, :]) & 1 == 1)
 
+    def _table_flags(self, index: npt.NDArray[np.int64]) -> npt.NDArray[np.int8]:
+        """Return the flags at ``index`` of the neighbour table, solving the unknown ones."""
+        flat = self._flat
+        found = flat.flags[index]
+        if (found < 0).any():
+            small = np.flatnonzero(flat.small)
+            for at in np.unique(index[found < 0]).tolist():
+                k = int(small[np.searchsorted(flat.offset[small], at, side="right") - 1])
+                flat.flags[at] = self._supported(k, at - int(flat.offset[k]))
+            found = flat.flags[index]
+        return found
+
+    def supported_masks(self, parts: npt.ArrayLike, masks: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+        """``(m,) bool``: part ``parts[l]`` supported with its neighbours in ``masks[l]`` placed.
+
+        ``masks`` are bit masks over each part's ``neighbours`` (at most ``MASK_BITS`` of them).
+        """
+        k = np.asarray(parts, np.int64).reshape(-1)
+        local = np.asarray(masks, np.int64).reshape(-1)
+        flat = self._flat
+        out = np.zeros(len(k), bool)
+        small = flat.small[k]
+        if small.any():
+            out[small] = self._table_flags(flat.offset[k[small]] + local[small]) == 1
+        if (~small).any():
+            pairs = np.stack([k[~small], local[~small]], axis=1)
+            unique, inverse = np.unique(pairs, axis=0, return_inverse=True)
+            flags = np.array([self._supported(int(a), int(b)) for a, b in unique.tolist()], bool)
+            out[~small] = flags[inverse.reshape(-1)]
+        return out
+
     def _supported_rows(self, bits: npt.NDArray[np.bool_]) -> npt.NDArray[np.bool_]:
         """``(r, n)`` supported flags from placed flags ``(r, D)`` of the flat neighbour list."""
         flat = self._flat
@@ -455,16 +367,9 @@ class SupportChecker:
         keys = flat.keys(bits)
         small = np.flatnonzero(flat.small)
         if len(small):
-            index = flat.offset[small][None, :] + keys[:, small]
-            found = flat.flags[index]
-            if (found < 0).any():
-                for at in np.unique(index[found < 0]).tolist():
-                    k = int(small[np.searchsorted(flat.offset[small], at, side="right") - 1])
-                    flat.flags[at] = self._supported(k, at - int(flat.offset[k]))
-                found = flat.flags[index]
-            out[:, small] = found == 1
+            out[:, small] = self._table_flags(flat.offset[small][None, :] + keys[:, small]) == 1
         for k in np.flatnonzero(~flat.small).tolist():
-            if flat.degree[k] <= 62:
+            if flat.degree[k] <= MASK_BITS:
                 rows, inverse = np.unique(keys[:, k], return_inverse=True)
                 locals_ = rows.tolist()
             else:
