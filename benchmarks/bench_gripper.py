@@ -7,12 +7,20 @@ the machine is shared. When the model has no feasible sequence (the push rods ne
 step, which is another package's), the plan row says so and times the obstacle report that
 ``asgen plan`` prints instead.
 
-Run: ``.venv/bin/python benchmarks/bench_gripper.py [--repeat 3]``
+The last rows run ``asgen plan gripper.step --no-report --no-cache`` as a user does (default
+``--jobs``, a fresh process), wall time from start to exit; with ``--baseline REV`` the same
+command of that git revision is timed in the same run, alternating with this tree's.
+
+Run: ``.venv/bin/python benchmarks/bench_gripper.py [--repeat 3] [--baseline REV]``
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
+import sys
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -29,7 +37,31 @@ GRIPPER = (
     Path(__file__).resolve().parents[2] / "shared" / "data" / "online_robotics_gripper"
 ) / "gripper.step"
 
+ROOT = Path(__file__).resolve().parents[1]
 T = TypeVar("T")
+
+
+def extract(revision: str, into: Path) -> Path:
+    """``git archive`` the ``src`` folder of ``revision`` into ``into``; return its src."""
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", revision, "src"], capture_output=True, check=True
+    )
+    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
+    return into / "src"
+
+
+def command_seconds(src: Path, out: Path) -> float:
+    """Wall seconds of ``asgen plan GRIPPER`` run from the package in ``src``."""
+    env = {**os.environ, "PYTHONPATH": str(src)}
+    command = [sys.executable, "-m", "asgen", "plan", str(GRIPPER), "-o", str(out)]
+    start = time.perf_counter()
+    done = subprocess.run(
+        [*command, "--no-report", "--no-cache", "--quiet"], env=env, capture_output=True
+    )
+    seconds = time.perf_counter() - start
+    if done.returncode != 0:
+        raise SystemExit(f"{src}: asgen plan exited {done.returncode}: {done.stderr[-400:]!r}")
+    return seconds
 
 
 def best(repeat: int, run: Callable[[], T]) -> tuple[float, T]:
@@ -45,6 +77,7 @@ def best(repeat: int, run: Callable[[], T]) -> tuple[float, T]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--baseline", help="a git revision to time the command of, as well")
     args = parser.parse_args()
     if not GRIPPER.is_file():
         raise SystemExit(f"{GRIPPER} is not there")
@@ -70,6 +103,17 @@ def main() -> None:
         ("plan 10 x 100 / obstacle report", plan_s, outcome),
         ("end to end (load+merge+relations+plan)", total, "target < 30 s"),
     ]
+    with tempfile.TemporaryDirectory() as tmp:
+        sources = [("this tree", ROOT / "src")]
+        if args.baseline:
+            sources.append((args.baseline, extract(args.baseline, Path(tmp))))
+        wall: dict[str, float] = {}
+        for _ in range(args.repeat):  # alternate, keep each one's fastest
+            for label, src in sources:
+                seconds = command_seconds(src, Path(tmp) / "out")
+                wall[label] = min(wall.get(label, seconds), seconds)
+    for label, seconds in wall.items():
+        rows.append((f"asgen plan, {label}", seconds, "the command, default --jobs; < 30 s"))
     print(f"{'stage':40} {'best s':>8}  note")
     for stage, seconds, note in rows:
         print(f"{stage:40} {seconds:8.2f}  {note}")

@@ -58,6 +58,7 @@ def test_relations_prints_the_runner_up_with_its_up_option(tmp_path: Path) -> No
     data = json.loads((tmp_path / "r.json").read_text())
     choice = data["frame"]["choice"]
     assert choice["rule"] == "widest" and choice["native"] is None
-    assert data["frame"]["up"] == choice["poses"][0]["up"] != "+z"
+    # the arm stands on its base plate (model +z), the widest face it stands on in its frame
+    assert data["frame"]["up"] == choice["poses"][0]["up"] == "+z"
     runner = choice["runner_up"]
     assert f"runner-up {runner}" in result.stdout and f"--up {runner}" in result.stdout

@@ -40,9 +40,10 @@ def assert_plans_well(rel: Relations, front: Front) -> None:
             connected=front.options.connected,
         ),
     )
-    reference = reference_point(rel)
-    ga_only = np.array([p.fitness for p in front.plans])
-    assert hypervolume(ga_only, reference) > hypervolume(start.points, reference)
+    # the same objectives on both sides (with holds where they are counted)
+    assert front.objectives == start.objectives
+    reference = reference_point(rel, holds=len(front.objectives) == 3)
+    assert hypervolume(front.points, reference) > hypervolume(start.points, reference)
     # the GA itself climbs: the runs' mean Fitness 1 ends higher than it starts
     assert np.mean([h.mean_insertion[-1] - h.mean_insertion[0] for h in front.history]) > 0
 

@@ -91,10 +91,12 @@ def test_up_axis() -> None:
     post = trimesh.creation.box([5, 40, 15])
     post.apply_translation([37.5, 0, 10])
     assert find_up_axis([leg, post]) == "+z"
-    # A taller post makes the slanted face (80.8 x 40) the widest, and it is stable.
+    # A taller post makes the slanted hull face (80.8 x 40) the widest stable face, and it
+    # snaps to -z; but in the -z frame the table is horizontal, and the L would rest on the
+    # post's end and tip over: it stands on its leg, +z.
     tall = trimesh.creation.box([5, 40, 30])
     tall.apply_translation([37.5, 0, 17.5])
-    assert find_up_axis([leg, tall]) == "-z"
+    assert find_up_axis([leg, tall]) == "+z"
 
 
 def test_non_watertight_part_is_warned_once() -> None:

@@ -134,7 +134,10 @@ def with_holds(
     if checker is None:
         return points
     o = np.atleast_2d(np.asarray(orders, np.int64))
-    holds = np.where(np.asarray(feasible, bool), checker.holds(o).holds, o.shape[1])
+    ok = np.broadcast_to(np.asarray(feasible, bool), o.shape[:1])
+    holds = np.full(len(o), o.shape[1], np.int64)  # counted for the feasible rows only
+    if ok.any():
+        holds[ok] = checker.holds(o[ok]).holds
     return np.column_stack([points, 0.0 - holds])
 
 

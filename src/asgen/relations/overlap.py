@@ -157,16 +157,21 @@ def _manifold(mesh: trimesh.Trimesh, name: str) -> manifold3d.Manifold:
     vertices, faces = weld_vertices(vertices, np.asarray(mesh.faces, np.int64), tolerance)
     faces = faces[~degenerate_faces(vertices, faces, tolerance)[0]]
     wound = orient_faces(vertices, faces)
-    solid = manifold3d.Manifold(
-        manifold3d.Mesh64(
-            vert_properties=np.ascontiguousarray(vertices),
-            tri_verts=np.ascontiguousarray(wound.faces, np.uint64),
-        )
+    mesh64 = manifold3d.Mesh64(
+        vert_properties=np.ascontiguousarray(vertices),
+        tri_verts=np.ascontiguousarray(wound.faces, np.uint64),
     )
-    if solid.status() != manifold3d.Error.NoError:
+    # manifold3d before 4 returns a status, from 4 on it raises ManifoldError
+    refused: type[Exception] | tuple[()] = getattr(manifold3d, "ManifoldError", ())
+    try:
+        solid = manifold3d.Manifold(mesh64)
+        status = solid.status().name if solid.status() != manifold3d.Error.NoError else None
+    except refused as error:
+        status = str(error) or type(error).__name__
+    if status is not None:
         closed = "closed" if wound.closed.all() else "open (not watertight)"
         raise RelationsError(
-            f"part {name!r}: manifold3d refuses its mesh ({solid.status().name}; the mesh is "
+            f"part {name!r}: manifold3d refuses its mesh ({status}; the mesh is "
             f"{closed}), so its overlap cannot be carved out"
         )
     shells = solid.decompose()
