@@ -9,7 +9,7 @@ import pytest
 import trimesh
 
 from asgen.directions import DIRECTIONS
-from asgen.model import Assembly, Part, part_shells
+from asgen.model import Assembly, ModelConfig, Part, part_shells
 from asgen.relations import RelationOptions
 from asgen.relations.compute import compute_relations
 from asgen.relations.deformable import (
@@ -286,7 +286,9 @@ WIRE_PARTS = ("base", "terminal_block_1", "terminal_block_2", "housing", "wire_1
 @pytest.fixture(scope="module")
 def wire_assembly() -> Assembly:
     unit = build_drive_unit(wire_unit(1))
-    return Assembly(tuple(p for p in unit.parts if p.name in WIRE_PARTS), up="+z")
+    return Assembly(
+        tuple(p for p in unit.parts if p.name in WIRE_PARTS), config=ModelConfig(up="+z")
+    )
 
 
 def check_wire_relations(rel: Relations) -> None:

@@ -20,7 +20,7 @@ import pytest
 
 from asgen.planning.exact import exact_front
 from asgen.planning.holds import plan_support, support_checker
-from asgen.relations import compute_relations
+from asgen.relations import RelationOptions, compute_relations
 from asgen.relations.values import Relations
 from asgen.synth import gravity
 from asgen.synth.drive_units import RingKind, build_drive_unit, sample_drive_unit_spec
@@ -72,9 +72,7 @@ def generated(name: str) -> Relations:
         _, ring, seed, *up = name.split(":")
         kind: RingKind | None = "belt" if ring == "belt" else None
         assembly = build_drive_unit(sample_drive_unit_spec(kind, np.random.default_rng(int(seed))))
-        if up:
-            assembly = dataclasses.replace(assembly, up=up[0])
-        return compute_relations(assembly)
+        return compute_relations(assembly, RelationOptions(up=up[0]) if up else None)
     return compute_relations(getattr(gravity, name)())
 
 

@@ -163,7 +163,7 @@ def test_oblique_screw_is_read_but_not_taken_for_a_rotation() -> None:
         mesh = part.mesh.copy()
         mesh.apply_transform(turn)
         parts.append(Part(part.name, mesh))
-    rel = compute_relations(Assembly(tuple(parts), up="+z"))
+    rel = compute_relations(Assembly(tuple(parts)), RelationOptions(up="+z"))
     (fastener,) = rel.fasteners
     assert fastener.axis is None and fastener.threads == ("block",)
     assert rel.manual == () and rel.kinds == ("rigid", "rigid")

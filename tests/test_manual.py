@@ -15,7 +15,7 @@ from asgen.planning import PlanOptions, check_sequence, parse_sequence, plan
 from asgen.planning.io import dumps_plan, plan_from_dict
 from asgen.planning.manual import MANUAL, restrict, split_manual
 from asgen.planning.support_io import STEP_KEYS
-from asgen.relations import Relations, compute_relations
+from asgen.relations import RelationOptions, Relations, compute_relations
 from asgen.relations.io import relations_from_json, relations_to_json
 from asgen.relations.reading import ManualPart
 from asgen.synth.fasteners import bolted_joint
@@ -44,7 +44,7 @@ def test_z_bend_rod_needs_a_rotation(linkage: Relations) -> None:
 def test_rigid_set_in_the_file_is_never_taken() -> None:
     parts = list(hooked_rod().parts)
     parts[2] = Part("push_rod", parts[2].mesh, kind="rigid", kind_source="file")
-    rel = compute_relations(Assembly(tuple(parts), up="+z"))
+    rel = compute_relations(Assembly(tuple(parts)), RelationOptions(up="+z"))
     assert rel.manual == () and "manual" not in rel.kinds
     with pytest.raises(InfeasibleError):
         plan(rel, OPTIONS)
@@ -54,7 +54,7 @@ def test_manual_set_in_the_file_settles_its_locks() -> None:
     """The rod set manual: it hooks into the lever it is locked with; the lever stays rigid."""
     parts = list(hooked_rod().parts)
     parts[2] = Part("push_rod", parts[2].mesh, kind="manual", kind_source="file")
-    rel = compute_relations(Assembly(tuple(parts), up="+z"))
+    rel = compute_relations(Assembly(tuple(parts)), RelationOptions(up="+z"))
     assert rel.manual == (ManualPart("push_rod", "file", ("lever",)),)
     assert rel.kinds == ("rigid", "rigid", "manual")
 
@@ -67,7 +67,7 @@ def test_manual_kind_from_asgen_toml(tmp_path: Path) -> None:
         read_config(tmp_path)
     parts = list(bolted_joint().parts)
     parts[3] = Part("washer", parts[3].mesh, kind="manual", kind_source="file")
-    rel = compute_relations(Assembly(tuple(parts), up="+z"))
+    rel = compute_relations(Assembly(tuple(parts)), RelationOptions(up="+z"))
     (entry,) = rel.manual
     assert entry.why == "file" and set(entry.hooks) == {"lower_plate", "bolt", "nut"}  # touches
     front = plan(rel, OPTIONS)

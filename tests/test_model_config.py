@@ -8,6 +8,7 @@ import trimesh
 
 from asgen.errors import ModelError
 from asgen.model import ModelConfig, PartConfig, end_piece_meshes, load_assembly, read_config
+from asgen.relations.options import RelationOptions
 
 
 def _write_parts(folder: Path, names: list[str]) -> None:
@@ -138,9 +139,15 @@ def test_settings_reach_the_assembly(tmp_path: Path) -> None:
     assembly = load_assembly(tmp_path)
     assert assembly.names == ("01_base", "02_plate", "m30_stud")  # m3_* is not m30_*
     assert assembly.units == "cm"
-    assert assembly.up == "+z"
-    assert assembly.contact_tolerance == 0.25
-    assert assembly.penetration_tolerance == 0.125
+    options = RelationOptions.from_config(assembly.config)
+    assert (options.up, options.contact_tolerance, options.penetration_tolerance) == (
+        "+z",
+        0.25,
+        0.125,
+    )
+    # a flag given on the command line wins over the file; one not given leaves it
+    flagged = RelationOptions.from_config(assembly.config, up="-y", contact_tolerance=None)
+    assert (flagged.up, flagged.contact_tolerance) == ("-y", 0.25)
     assert assembly.parts[1].kind == "ring"
     assert assembly.parts[1].kind_source == "file"
     # the pattern that matched nothing is a warning, not an error
@@ -154,8 +161,8 @@ def test_settings_reach_the_assembly(tmp_path: Path) -> None:
 def test_defaults_without_file(tmp_path: Path) -> None:
     _write_parts(tmp_path, ["a", "b"])
     assembly = load_assembly(tmp_path)
-    assert (assembly.units, assembly.up) == ("mm", None)
-    assert (assembly.contact_tolerance, assembly.penetration_tolerance) == (None, None)
+    assert assembly.units == "mm"
+    assert RelationOptions.from_config(assembly.config) == RelationOptions()
 
 
 def test_config_argument_replaces_file(tmp_path: Path) -> None:
@@ -163,7 +170,7 @@ def test_config_argument_replaces_file(tmp_path: Path) -> None:
     _toml(tmp_path, "this is not toml")
     assembly = load_assembly(tmp_path, ModelConfig(up="-x", exclude=("b",)))
     assert assembly.names == ("a",)
-    assert assembly.up == "-x"
+    assert RelationOptions.from_config(assembly.config).up == "-x"
 
 
 def test_part_named_in_file_must_exist(tmp_path: Path) -> None:
@@ -234,7 +241,7 @@ def test_clearance_tolerance_reaches_the_relations(tmp_path):
     trimesh.creation.box((10, 10, 10)).export(tmp_path / "a.stl")
     (tmp_path / "asgen.toml").write_text("[tolerances]\nclearance = 0\n")
     assembly = load_assembly(tmp_path)
-    assert assembly.clearance_limit == 0.0
+    assert RelationOptions.from_config(assembly.config).clearance_limit == 0.0
     assert compute_relations(assembly).clearance_limit == 0.0
     (tmp_path / "asgen.toml").write_text("[tolerances]\nclearance = 0.7\n")
     assert compute_relations(load_assembly(tmp_path)).clearance_limit == 0.7

@@ -15,7 +15,7 @@ import pytest
 import trimesh
 
 from asgen.errors import PlanError
-from asgen.model import Assembly, GravitySettings, Part
+from asgen.model import Assembly, GravitySettings, ModelConfig, Part
 from asgen.planning.support import (
     Holds,
     StepSupport,
@@ -121,7 +121,7 @@ def test_cone_on_its_apex_and_cylinder_on_its_end_alone_on_the_table() -> None:
     cone.apply_transform(trimesh.transformations.rotation_matrix(np.pi, (1, 0, 0)))
     cylinder = trimesh.creation.cylinder(radius=3.0, height=20.0, sections=32)
     for mesh, stands in ((cone, False), (cylinder, True)):
-        geometry = support_of(Assembly((Part("pin", mesh),), up="+z"))
+        geometry = support_of(Assembly((Part("pin", mesh),), config=ModelConfig(up="+z")))
         checker = SupportChecker.of(geometry)
         holds = count_holds([[0]], checker)
         assert holds.supported.tolist() == [[stands]]

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
 import trimesh
 
-from asgen.relations import compute_relations
+from asgen.relations import RelationOptions, compute_relations
 from asgen.relations.frame import NATIVE_MARGIN, choose_up
 from asgen.relations.io import relations_from_json, relations_to_json
 from asgen.synth.arm import robot_arm
@@ -59,5 +57,5 @@ def test_up_choice_is_kept_in_relations_json() -> None:
     assert back.up_choice.rule == "native" and back.up_choice.up == "+z"
     assert back.up_choice.runner_up is not None
     assert back.up_choice.runner_up[0] == rel.up_choice.runner_up[0]
-    given = compute_relations(dataclasses.replace(robot_arm(), up="+x"))
+    given = compute_relations(robot_arm(), RelationOptions(up="+x"))
     assert given.frame.up == "+x" and given.up_choice is None

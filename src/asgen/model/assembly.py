@@ -12,6 +12,7 @@ import trimesh
 
 from asgen.directions import MODEL_AXES
 from asgen.errors import ModelError, quoted
+from asgen.model.config import ModelConfig
 from asgen.vocabulary import KINDS
 
 PartKind = Literal["rigid", "ring", "string", "manual"]
@@ -94,7 +95,11 @@ class GravitySettings:
 
 @dataclass(frozen=True, slots=True)
 class Assembly:
-    """An assembled product: parts in load order, units, optional user settings.
+    """An assembled product: parts in load order, units, and the settings it was read with.
+
+    It holds the geometry; the settings that steer the relations (up axis, tolerances) are
+    ``config``'s, and reach them only through ``RelationOptions.from_config(config)``
+    (``relations.options.options_of``).
 
     Parameters
     ----------
@@ -102,11 +107,6 @@ class Assembly:
         Parts in load order; indices into every matrix follow this order.
     units : str
         Length unit of the meshes (``"mm"`` unless ``asgen.toml`` says otherwise).
-    up : str or None
-        Up axis set by the user as a model axis (``"+y"``), or None to find it.
-    contact_tolerance, penetration_tolerance, clearance_limit : float or None
-        Tolerances set by the user in model units (``asgen.toml`` ``[tolerances]`` contact,
-        penetration, clearance), or None for the defaults.
     source : str
         The path the assembly was read from.
     warnings : tuple of str
@@ -121,19 +121,19 @@ class Assembly:
     gravity : GravitySettings
         Densities, masses, friction and margin from ``asgen.toml``, for support under
         gravity.
+    config : ModelConfig
+        The settings the assembly was loaded with (its ``asgen.toml``; empty when there is
+        none). The relations read its up axis and tolerances when given no options.
     """
 
     parts: tuple[Part, ...]
     units: str = "mm"
-    up: str | None = None
-    contact_tolerance: float | None = None
-    penetration_tolerance: float | None = None
-    clearance_limit: float | None = None
     source: str = ""
     warnings: tuple[str, ...] = field(default=())
     split: tuple[str, ...] = ()
     native_up: str | None = None
     gravity: GravitySettings = field(default=GravitySettings())
+    config: ModelConfig = field(default=ModelConfig())
 
     def __post_init__(self) -> None:
         if self.native_up is not None and self.native_up not in MODEL_AXES:
@@ -152,7 +152,7 @@ class Assembly:
     def __repr__(self) -> str:
         counts = {kind: self.kinds.count(kind) for kind in KINDS if kind in self.kinds}
         kinds = ", ".join(f"{count} {kind}" for kind, count in counts.items())
-        up = "found from the shape" if self.up is None else self.up
+        up = "found from the shape" if self.config.up is None else self.config.up
         name = Path(self.source).name if self.source else ""
         where = f", from {quoted(name)}" if name else ""
         return f"Assembly({self.n} parts ({kinds}), units {self.units}, up {up}{where})"

@@ -115,10 +115,6 @@ def load_assembly(path: str | Path, config: ModelConfig | None = None) -> Assemb
     assembly = Assembly(
         parts=result,
         units=units,
-        up=config.up,
-        contact_tolerance=config.contact_tolerance,
-        penetration_tolerance=config.penetration_tolerance,
-        clearance_limit=config.clearance_limit,
         source=str(path),
         warnings=tuple(warnings),
         split=split,
@@ -130,6 +126,7 @@ def load_assembly(path: str | Path, config: ModelConfig | None = None) -> Assemb
             friction=config.friction,
             margin=config.margin,
         ),
+        config=config,
     )
     size = assembly.scale()
     _check_tolerances(config, size, units)

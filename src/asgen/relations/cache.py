@@ -8,9 +8,9 @@ SHA-256 over:
 - the ``RelationOptions`` (every field, by ``repr``);
 - the loaded assembly: per part its name, kind, kind source, source file, end pieces,
   sub-assembly path, members and the exact bytes (dtype and shape included) of its vertices
-  and faces; the units, up axis, tolerances, split, native up, gravity settings, source and
-  loading warnings of the whole (every ``asgen.toml`` setting that reaches the relations
-  arrives through these fields);
+  and faces; the units, split, native up, gravity settings, settings (``Assembly.config``),
+  source and loading warnings of the whole (the up axis and tolerances of ``asgen.toml``
+  reach the relations through ``Assembly.config``: ``options.options_of``);
 - the text of the model's ``asgen.toml`` where it has one (any edit misses).
 
 An entry is one file ``<key>.relations`` in the cache folder: a header line (magic, format,
@@ -47,7 +47,7 @@ from asgen.model.assembly import Assembly
 from asgen.relations.options import RelationOptions
 from asgen.relations.values import Relations
 
-FORMAT = 1
+FORMAT = 2
 """Entry format: a change of what an entry holds or of the key's contents bumps it."""
 
 MAGIC = b"asgen-relations-cache"
@@ -92,15 +92,12 @@ def cache_key(
     add(
         assembly.n,
         assembly.units,
-        assembly.up,
-        assembly.contact_tolerance,
-        assembly.penetration_tolerance,
-        assembly.clearance_limit,
         assembly.source,
         assembly.warnings,
         assembly.split,
         assembly.native_up,
         assembly.gravity,
+        assembly.config,
     )
     for part in assembly.parts:
         add(part.name, part.kind, part.kind_source, part.source)

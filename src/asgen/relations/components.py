@@ -34,16 +34,19 @@ from asgen.model.assembly import Assembly, Part
 from asgen.model.groups import merge_parts, sub_assemblies
 from asgen.model.names import natural_key, unique_names
 from asgen.relations.compute import compute_relations
-from asgen.relations.options import RelationOptions, Tolerances, assembly_tolerances
+from asgen.relations.options import (
+    RelationOptions,
+    Tolerances,
+    assembly_tolerances,
+    options_of,
+)
 from asgen.relations.separation import stuck_parts
 from asgen.vocabulary import Progress
-
-_DEFAULT_OPTIONS = RelationOptions()
 
 
 def merge_components(
     assembly: Assembly,
-    options: RelationOptions = _DEFAULT_OPTIONS,
+    options: RelationOptions | None = None,
     progress: Progress | None = None,
 ) -> Assembly:
     """Read every sub-assembly whose parts cannot be taken apart as one rigid part.
@@ -52,8 +55,9 @@ def merge_components(
     ----------
     assembly : Assembly
         Parts with their ``path`` in the model's tree (empty paths: nothing to do).
-    options : RelationOptions
-        The options the whole model's relations will be computed with.
+    options : RelationOptions or None
+        The options the whole model's relations will be computed with (what they leave
+        None, its ``asgen.toml`` may set: ``options.options_of``).
     progress : callable (stage, done, total) or None
         Told how many sub-assemblies were decided (stage ``"components"``).
 
@@ -84,6 +88,7 @@ def merge_components(
     groups = sub_assemblies(assembly.parts)
     if not groups:
         return assembly
+    options = options_of(assembly, options)
     tol = assembly_tolerances(assembly, options)
     local = RelationOptions(
         contact_tolerance=tol.contact,

@@ -8,8 +8,8 @@ Stages (their seconds go to ``Relations.timings``):
     ``geometry.prepare_part``), each with its own random stream. Two parts with the same
     surface (a part exported twice) are refused (``prepared.find_duplicates``).
 ``frame``
-    The up axis (options, then ``Assembly.up``, then the stable poses of the parts wound
-    outward: ``frame.choose_up``).
+    The up axis (``RelationOptions.up``, else the stable poses of the parts wound outward:
+    ``frame.choose_up``).
 ``contact``
     Pairs whose boxes come within the contact tolerance: contact points with their own
     facet normals, the centroid, the overlap depth (``contact.find_contact_prepared``).
@@ -83,12 +83,10 @@ from asgen.relations.threads import read_threads
 from asgen.relations.values import Frame, Relations
 from asgen.vocabulary import Progress
 
-_DEFAULT_OPTIONS = RelationOptions()
-
 
 def compute_relations(
     assembly: Assembly,
-    options: RelationOptions = _DEFAULT_OPTIONS,
+    options: RelationOptions | None = None,
     progress: Progress | None = None,
 ) -> Relations:
     """Compute the part-pair relations of an assembly, its deformable parts included.
@@ -102,8 +100,9 @@ def compute_relations(
     ----------
     assembly : Assembly
         Parts in their assembled pose.
-    options : RelationOptions
-        Tolerances, up axis, sampling.
+    options : RelationOptions or None
+        Tolerances, up axis, sampling. What they leave None (all of it for None), the
+        model's ``asgen.toml`` may set (``Assembly.config``, ``options.options_of``).
     progress : callable (stage, done, total) or None
         Told how far each stage is; the stages are listed in the module docstring.
 
@@ -160,13 +159,13 @@ def relations_from(prepared: PreparedAssembly, progress: Progress | None = None)
 
     report("frame", 0, 1)
     up_choice = None
-    if not (options.up or assembly.up):
+    if options.up is None:
         unit_meshes, size = _frame_meshes(assembly, parts)
         chosen = choose_up(unit_meshes, assembly.native_up)
         # the poses' face areas back in model units
         poses = tuple((up, area * size**2) for up, area in chosen.poses)
         up_choice = dataclasses.replace(chosen, poses=poses)
-    frame = Frame(up_choice.up if up_choice is not None else str(options.up or assembly.up))
+    frame = Frame(up_choice.up if up_choice is not None else str(options.up))
     axes = frame.vectors_in_model()[::2].copy()
     report("frame", 1, 1)
     lap("frame")

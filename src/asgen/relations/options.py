@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from asgen.directions import MODEL_AXES, axis_label
 from asgen.errors import ModelError
-from asgen.model.config import MAX_TOLERANCE_FRACTION
+from asgen.model.config import MAX_TOLERANCE_FRACTION, ModelConfig
 
 if TYPE_CHECKING:
     from asgen.model.assembly import Assembly
@@ -28,11 +29,6 @@ SPACING_FRACTION = 1 / 300
 SAMPLE_BUDGET = 200_000
 #: A given spacing may ask for at most this many times ``SAMPLE_BUDGET`` samples.
 SAMPLE_BUDGET_FACTOR = 50
-_CONFIG_KEYS = {
-    "contact_tolerance": "tolerances.contact",
-    "penetration_tolerance": "tolerances.penetration",
-    "clearance_limit": "tolerances.clearance",
-}
 
 #: Largest length option (tolerances, overlap limit, spacing), as a fraction of the diagonal.
 MAX_LENGTH_FRACTION = MAX_TOLERANCE_FRACTION
@@ -75,6 +71,11 @@ class RingSearchOptions:
 class RelationOptions:
     """How relations are computed. Lengths are in model units; None means "from the model".
 
+    Every setting of the relations is declared here once. The model's ``asgen.toml``
+    (``Assembly.config``) fills the fields left None (``RelationOptions.from_config``, which
+    ``options_of`` applies: given options, then the file, then the defaults), and the lengths
+    still None are resolved against the model by ``assembly_tolerances``.
+
     Parameters
     ----------
     contact_tolerance : float or None
@@ -96,8 +97,8 @@ class RelationOptions:
         hole gets C = 8). Pairs merely near each other stay apart. Default ``1e-2`` of the
         diagonal; 0 switches the rule off (docs/design.md, "Insertions and clearance fits").
     up : str or None
-        The model axis that points up (``"+y"``); None takes ``Assembly.up``, and if
-        that is None too, the stable pose with the widest bottom face.
+        The model axis that points up (``"+y"``); None: found from the shape (the stable
+        pose with the widest bottom face, ``frame.choose_up``).
     sample_spacing : float or None
         Mean distance between the surface samples used for contacts and sweeps (spread by
         area, however the parts are cut into triangles) and between the samples along
@@ -171,6 +172,37 @@ class RelationOptions:
                 f"relation option seed must be a non-negative integer, got {self.seed!r}"
             )
 
+    @classmethod
+    def from_config(cls, config: ModelConfig, **given: Any) -> RelationOptions:
+        """Return the options an ``asgen.toml`` sets, with the ``given`` ones on top.
+
+        Parameters
+        ----------
+        config : ModelConfig
+            The model's settings: its up axis and ``[tolerances]`` contact, penetration
+            and clearance.
+        **given
+            Options by field name (the command line's flags); a None one leaves the
+            settings' value, so the order is: given, then ``asgen.toml``, then the default.
+
+        Examples
+        --------
+        >>> config = ModelConfig(up="+y", contact_tolerance=0.2)
+        >>> options = RelationOptions.from_config(config, contact_tolerance=0.1, up=None)
+        >>> options.up, options.contact_tolerance, options.penetration_tolerance
+        ('+y', 0.1, None)
+        """
+        unknown = sorted(set(given) - set(cls.__dataclass_fields__))
+        if unknown:
+            raise ModelError(f"no relation option {', '.join(unknown)}")
+        read = cls(
+            up=config.up,
+            contact_tolerance=config.contact_tolerance,
+            penetration_tolerance=config.penetration_tolerance,
+            clearance_limit=config.clearance_limit,
+        )
+        return dataclasses.replace(read, **{k: v for k, v in given.items() if v is not None})
+
 
 @dataclass(frozen=True, slots=True)
 class Tolerances:
@@ -195,19 +227,35 @@ class Tolerances:
     clearance: float = 0.0
 
 
-def resolve_tolerances(
-    options: RelationOptions,
-    scale: float,
-    contact: float | None = None,
-    penetration: float | None = None,
-    area: float = 0.0,
-    clearance: float | None = None,
-) -> Tolerances:
-    """Turn options into lengths for a model whose bounding-box diagonal is ``scale``.
+def options_of(assembly: Assembly, options: RelationOptions | None = None) -> RelationOptions:
+    """Return the options of ``assembly``'s relations: ``options`` over its ``asgen.toml``.
 
-    ``contact``, ``penetration`` and ``clearance`` are the assembly's own settings (``asgen.toml``),
-    used when the options leave them None; ``area`` is the parts' total surface area, which
-    widens the default sample spacing to keep within ``SAMPLE_BUDGET`` samples.
+    Every field of ``options`` that is not None wins; the up axis and tolerances it leaves
+    None come from ``assembly.config`` (``RelationOptions.from_config``), and what that
+    leaves None is resolved by ``assembly_tolerances``.
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from asgen.model import Assembly, ModelConfig, Part
+    >>> assembly = Assembly((Part("a", trimesh.creation.box()),), config=ModelConfig(up="-y"))
+    >>> options_of(assembly).up, options_of(assembly, RelationOptions(up="+x")).up
+    ('-y', '+x')
+    """
+    given = (
+        {}
+        if options is None
+        else {f.name: getattr(options, f.name) for f in dataclasses.fields(options)}
+    )
+    return RelationOptions.from_config(assembly.config, **given)
+
+
+def assembly_tolerances(assembly: Assembly, options: RelationOptions) -> Tolerances:
+    """Turn options into lengths for ``assembly``: each given one, else its default.
+
+    The defaults are fractions of the assembly's bounding-box diagonal; the default sample
+    spacing is widened so that the parts' total surface area needs at most
+    ``SAMPLE_BUDGET`` samples.
 
     Raises
     ------
@@ -216,37 +264,27 @@ def resolve_tolerances(
         touch every other; the message names the option), or a given sample spacing would ask
         for more than ``SAMPLE_BUDGET_FACTOR * SAMPLE_BUDGET`` samples.
     """
+    scale = assembly.scale()
+    area = float(sum(p.mesh.area for p in assembly.parts))
     if not math.isfinite(scale) or scale <= 0:
         raise ModelError(f"assembly has a degenerate size ({scale!r}); cannot set tolerances")
 
-    def pick(name: str, option: float | None, own: float | None, default: float) -> float:
-        sources = (
-            (option, f"relation option {name}"),
-            (own, f"assembly {name} (asgen.toml {_CONFIG_KEYS.get(name)})"),
-        )
-        for value, source in sources:
-            if value is None:
-                continue
-            if value > MAX_LENGTH_FRACTION * scale:
-                raise ModelError(
-                    f"{source} = {value:g} is more than {MAX_LENGTH_FRACTION:.0%} of the model's "
-                    f"diagonal ({scale:.4g}): a length that large makes every part touch every "
-                    "other; give a smaller one"
-                )
-            return float(value)
-        return default
+    def pick(name: str, default: float) -> float:
+        value = getattr(options, name)
+        if value is None:
+            return default
+        if value > MAX_LENGTH_FRACTION * scale:
+            raise ModelError(
+                f"relation option {name} = {value:g} is more than {MAX_LENGTH_FRACTION:.0%} of "
+                f"the model's diagonal ({scale:.4g}): a length that large makes every part "
+                "touch every other; give a smaller one"
+            )
+        return float(value)
 
-    contact_length = pick(
-        "contact_tolerance", options.contact_tolerance, contact, CONTACT_FRACTION * scale
-    )
-    clearance = pick(
-        "clearance_limit", options.clearance_limit, clearance, CLEARANCE_FRACTION * scale
-    )
+    contact = pick("contact_tolerance", CONTACT_FRACTION * scale)
+    clearance = pick("clearance_limit", CLEARANCE_FRACTION * scale)
     spacing = pick(
-        "sample_spacing",
-        options.sample_spacing,
-        None,
-        max(SPACING_FRACTION * scale, math.sqrt(max(area, 0.0) / SAMPLE_BUDGET)),
+        "sample_spacing", max(SPACING_FRACTION * scale, math.sqrt(max(area, 0.0) / SAMPLE_BUDGET))
     )
     samples = max(area, 0.0) / spacing / spacing
     if samples > SAMPLE_BUDGET_FACTOR * SAMPLE_BUDGET:
@@ -255,27 +293,10 @@ def resolve_tolerances(
             f"samples, more than {SAMPLE_BUDGET_FACTOR * SAMPLE_BUDGET:,}; give a larger one"
         )
     return Tolerances(
-        contact=contact_length,
-        penetration=pick(
-            "penetration_tolerance",
-            options.penetration_tolerance,
-            penetration,
-            PENETRATION_FRACTION * scale,
-        ),
-        overlap_limit=pick("overlap_limit", options.overlap_limit, None, OVERLAP_FRACTION * scale),
+        contact=contact,
+        penetration=pick("penetration_tolerance", PENETRATION_FRACTION * scale),
+        overlap_limit=pick("overlap_limit", OVERLAP_FRACTION * scale),
         spacing=spacing,
         sin_angle=math.sin(math.radians(options.angle_tolerance)),
-        clearance=max(clearance, contact_length) if clearance > 0 else 0.0,
-    )
-
-
-def assembly_tolerances(assembly: Assembly, options: RelationOptions) -> Tolerances:
-    """Resolve the tolerances of an assembly: the options, else its own settings, else defaults."""
-    return resolve_tolerances(
-        options,
-        assembly.scale(),
-        assembly.contact_tolerance,
-        assembly.penetration_tolerance,
-        area=float(sum(p.mesh.area for p in assembly.parts)),
-        clearance=assembly.clearance_limit,
+        clearance=max(clearance, contact) if clearance > 0 else 0.0,
     )

@@ -19,10 +19,13 @@ from asgen.errors import ModelError
 from asgen.model.assembly import Assembly
 from asgen.relations.deformable import StringPieces, prepare_strings
 from asgen.relations.geometry import PartGeometry, prepare_part
-from asgen.relations.options import RelationOptions, Tolerances, assembly_tolerances
+from asgen.relations.options import (
+    RelationOptions,
+    Tolerances,
+    assembly_tolerances,
+    options_of,
+)
 from asgen.vocabulary import Progress
-
-_DEFAULT_OPTIONS = RelationOptions()
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -34,7 +37,7 @@ class PreparedAssembly:
     assembly : Assembly
         The assembly.
     options : RelationOptions
-        The options it was prepared with.
+        The options it was prepared with, the model's ``asgen.toml`` filled in.
     tol : Tolerances
         The resolved tolerances.
     parts : tuple of PartGeometry
@@ -58,7 +61,7 @@ class PreparedAssembly:
 
 def prepare_assembly(
     assembly: Assembly,
-    options: RelationOptions = _DEFAULT_OPTIONS,
+    options: RelationOptions | None = None,
     progress: Progress | None = None,
     reuse: PreparedAssembly | None = None,
     reach: float | None = None,
@@ -69,8 +72,9 @@ def prepare_assembly(
     ----------
     assembly : Assembly
         Parts in their assembled pose.
-    options : RelationOptions
-        Tolerances and sampling.
+    options : RelationOptions or None
+        Tolerances and sampling; what they leave None, the model's ``asgen.toml`` may set
+        (``options.options_of``).
     progress : callable (stage, done, total) or None
         Told about the ``prepare`` stage.
     reuse : PreparedAssembly or None
@@ -95,6 +99,7 @@ def prepare_assembly(
         When two parts have the same surface (a part exported twice).
     """
     clock = time.perf_counter()
+    options = options_of(assembly, options)
     names = assembly.names
     meshes = [p.mesh for p in assembly.parts]
     warnings = list(assembly.warnings)

@@ -36,6 +36,7 @@ import numpy as np
 import trimesh
 
 from asgen.model.assembly import Assembly, Part
+from asgen.model.config import ModelConfig
 from asgen.synth.drive_units import (
     DriveUnitSpec,
     PulleySpec,
@@ -163,4 +164,4 @@ def challenge_drive() -> Assembly:
         add(f"nut_{k}", _annulus(shaft_r, nut_r, p.x, nut_y, nut_y + 3.0, p.z))
     band = _ring_part(s)
     parts.append(Part("rubber_band", band.mesh, kind="ring", kind_source="name", source=_SOURCE))
-    return Assembly(tuple(parts), units="mm", up="+z", source=_SOURCE)
+    return Assembly(tuple(parts), units="mm", config=ModelConfig(up="+z"), source=_SOURCE)

@@ -49,6 +49,7 @@ from scipy.spatial import ConvexHull
 
 from asgen.errors import ModelError
 from asgen.model.assembly import Assembly, Part
+from asgen.model.config import ModelConfig
 from asgen.synth.shapes import box
 
 RingKind = Literal["rubber_band", "belt", "chain"]
@@ -595,7 +596,7 @@ def build_drive_unit(spec: DriveUnitSpec) -> Assembly:
         parts.append(_ring_part(s))
     if s.wires:
         parts.extend(_wire_parts(s, x_lo, x_hi, shaft_end + 5.0, y_front))
-    return Assembly(tuple(parts), units="mm", up="+z", source=source)
+    return Assembly(tuple(parts), units="mm", config=ModelConfig(up="+z"), source=source)
 
 
 def _wire_parts(s: DriveUnitSpec, x_lo: float, x_hi: float, y_lo: float, y_hi: float) -> list[Part]:
@@ -746,4 +747,4 @@ def build_peg_grid(n: int, spacing: float = 30.0, sections: int = 32) -> Assembl
         mesh = template.copy()
         mesh.apply_translation([col * spacing, row * spacing, 0.0])
         parts.append(Part(f"{name}_{cell + 1}", mesh, source=source))
-    return Assembly(tuple(parts), units="mm", up="+z", source=source)
+    return Assembly(tuple(parts), units="mm", config=ModelConfig(up="+z"), source=source)

@@ -30,6 +30,7 @@ import trimesh
 
 from asgen.errors import ModelError
 from asgen.model.assembly import Assembly, Part
+from asgen.model.config import ModelConfig
 from asgen.synth.shapes import box
 
 
@@ -171,7 +172,10 @@ def screw_in_tapped_block(
     block = tapped_block(hole_radius=1.3)
     screw = threaded_screw(major=1.3 + overlap, minor=1.1, pitch=0.5, thread=thread, closed=closed)
     return Assembly(
-        (Part("block", block), Part(name, screw)), units="mm", up="+z", source="synthetic"
+        (Part("block", block), Part(name, screw)),
+        units="mm",
+        config=ModelConfig(up="+z"),
+        source="synthetic",
     )
 
 
@@ -223,7 +227,7 @@ def bolted_joint(
     return Assembly(
         tuple(Part(name, mesh) for name, mesh in zip(labels, meshes, strict=True)),
         units="mm",
-        up="+z",
+        config=ModelConfig(up="+z"),
         source="synthetic",
     )
 

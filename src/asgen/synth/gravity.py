@@ -1,6 +1,6 @@
 """Small products whose support under gravity a person can derive by hand.
 
-Every builder returns an ``Assembly`` in millimetres with +z up (``Assembly.up`` set), whose
+Every builder returns an ``Assembly`` in millimetres with +z up (its ``config.up`` set), whose
 parts are closed meshes; the docstrings say which steps are supported and why, for the
 tests of ``asgen.planning.support`` and for examples. The table is the plane through the
 product's lowest point.
@@ -19,12 +19,14 @@ import numpy as np
 import trimesh
 
 from asgen.model.assembly import Assembly, Part
+from asgen.model.config import ModelConfig
 from asgen.synth.shapes import box
 
 
 def _assembly(parts: dict[str, trimesh.Trimesh]) -> Assembly:
     return Assembly(
-        tuple(Part(name, mesh, source=f"<{name}>") for name, mesh in parts.items()), up="+z"
+        tuple(Part(name, mesh, source=f"<{name}>") for name, mesh in parts.items()),
+        config=ModelConfig(up="+z"),
     )
 
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 import trimesh
 
 from asgen.model.assembly import Assembly, Part
+from asgen.model.config import ModelConfig
 from asgen.synth.shapes import box
 
 
@@ -38,7 +39,7 @@ def hooked_rod(name: str = "push_rod", sections: int = 32) -> Assembly:
     return Assembly(
         (Part("base", base), Part("lever", lever), Part(name, rod)),
         units="mm",
-        up="+z",
+        config=ModelConfig(up="+z"),
         source="synthetic linkage",
     )
 

@@ -31,6 +31,7 @@ import numpy as np
 import trimesh
 
 from asgen.model.assembly import Assembly, Part
+from asgen.model.config import ModelConfig
 from asgen.synth.shapes import annulus, assembly_of, box, cylinder, difference
 
 
@@ -135,7 +136,7 @@ def rotated(
         mesh.vertices.flags.writeable = True
         mesh.apply_transform(matrix)
         parts.append(Part(part.name, mesh, kind=part.kind, source=part.source))
-    return Assembly(tuple(parts), units=assembly.units, up=up)
+    return Assembly(tuple(parts), units=assembly.units, config=ModelConfig(up=up))
 
 
 def block_grid(n: int, size: float = 10.0) -> Assembly:
