@@ -443,9 +443,27 @@ def test_a_support_the_band_rests_on_does_not_stop_the_stretch(band_unit: Assemb
     assert rel.C[b, s] == 12 - 7  # resting on a face: +-x +-y +z and the rotation about z free
 
 
-def test_trials_reuse_the_ring_scene() -> None:
-    from asgen.relations import deformable
+def test_trials_cast_rays_at_the_scaled_ring_through_the_unscaled_scene() -> None:
+    from asgen.relations.geometry import RayScene
+    from asgen.relations.ring_shape import ring_plane, scaled_geometry
 
-    # scaled_geometry maps rays into the unscaled scene; it can only while RayScene's public
-    # interface is first_hit alone (else it builds a new scene, correct but slower)
-    assert deformable._scene_is_mappable()
+    ring = trimesh.creation.annulus(r_min=8.0, r_max=10.0, height=2.0, sections=48)
+    base = prepare_part(ring, 0.5, np.random.default_rng(0))
+    plane = ring_plane(ring)
+    rng = np.random.default_rng(1)
+    origins = rng.uniform(-20.0, 20.0, (400, 3))
+    directions = rng.uniform([-12.0, -12.0, -1.0], [12.0, 12.0, 1.0], (400, 3)) - origins
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)  # aimed at the ring
+    before = base.scene.first_hit(origins, directions)
+    for factor in (0.8, 1.25):
+        scaled = scaled_geometry(base, plane, factor)
+        built = RayScene(np.asarray(scaled.mesh.vertices), np.asarray(scaled.mesh.faces))
+        hit, t = scaled.scene.first_hit(origins, directions)
+        want_hit, want_t = built.first_hit(origins, directions)
+        assert (hit >= 0).sum() > 50  # the rays do meet the ring
+        same = hit == want_hit
+        assert same.mean() > 0.99  # a ray grazing an edge may pick its neighbour
+        assert np.allclose(t[same], want_t[same], atol=1e-4)
+    # mapping leaves the scene it was derived from as it was
+    after = base.scene.first_hit(origins, directions)
+    assert np.array_equal(after[0], before[0]) and np.array_equal(after[1], before[1])

@@ -12,7 +12,7 @@ import trimesh
 
 from asgen.directions import MODEL_AXES
 from asgen.errors import ModelError, quoted
-from asgen.model.config import ModelConfig
+from asgen.model.settings import ModelConfig
 from asgen.vocabulary import KINDS
 
 PartKind = Literal["rigid", "ring", "string", "manual"]

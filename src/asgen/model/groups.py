@@ -18,8 +18,8 @@ import trimesh
 
 from asgen.errors import ModelError
 from asgen.model.assembly import Part
-from asgen.model.config import ModelConfig
 from asgen.model.names import natural_key, unique_names
+from asgen.model.settings import ModelConfig
 
 
 def sub_assemblies(parts: Sequence[Part]) -> list[tuple[str, tuple[int, ...]]]:

@@ -33,7 +33,7 @@ import numpy.typing as npt
 import trimesh
 
 from asgen.errors import ModelError, quoted
-from asgen.model.config import LoadLimits
+from asgen.model.settings import LoadLimits
 from asgen.model.welding import Named, make_mesh
 
 PART_SUFFIXES: tuple[str, ...] = (".stl", ".obj", ".ply", ".off", ".glb", ".gltf")

@@ -29,7 +29,7 @@ import numpy as np
 import numpy.typing as npt
 
 from asgen.errors import ModelError, quoted
-from asgen.model.config import LoadLimits
+from asgen.model.settings import LoadLimits
 from asgen.model.welding import Named, make_mesh
 
 UNITS = {

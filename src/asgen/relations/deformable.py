@@ -18,15 +18,12 @@ from collections.abc import Sequence
 
 from asgen.model.assembly import Assembly
 from asgen.relations.options import RingSearchOptions
+from asgen.relations.ring_shape import RingPlane, ring_plane, scaled_geometry
 from asgen.relations.rings import (
     RingOverride,
-    RingPlane,
     RingResult,
-    _scene_is_mappable,
     apply_ring_overrides,
     deform_rings,
-    ring_plane,
-    scaled_geometry,
 )
 from asgen.relations.strings import (
     LENGTH_SHARE,
@@ -45,7 +42,6 @@ __all__ = [
     "RingResult",
     "RingSearchOptions",
     "StringPieces",
-    "_scene_is_mappable",
     "apply_ring_overrides",
     "deform_rings",
     "find_end_pieces",

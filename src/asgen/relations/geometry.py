@@ -11,6 +11,7 @@ gives the same points up to their random placement.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass
 
@@ -50,9 +51,13 @@ class RayScene:
         Mesh vertices.
     faces : (f, 3) int
         Triangles.
+
+    A scene can also stand for an affine image ``c + A (x - c)`` of its mesh without being
+    built again (``mapped``): a ray ``o + t d`` meets the image where
+    ``c + A^-1 (o - c) + t A^-1 d`` meets the mesh, at the same ``t``.
     """
 
-    __slots__ = ("_origin", "_scene")
+    __slots__ = ("_maps", "_origin", "_scene")
 
     def __init__(self, vertices: npt.NDArray[np.float64], faces: npt.NDArray[np.int64]) -> None:
         # Shift to a local origin so that float32 keeps ~1e-5 of the model's size.
@@ -63,6 +68,22 @@ class RayScene:
             vertices=np.ascontiguousarray(vertices - self._origin, dtype=np.float32),
             indices=np.ascontiguousarray(faces, dtype=np.int32),
         )
+        # (c, A^-1) of each map applied to the mesh, the last applied first
+        self._maps: tuple[tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]], ...] = ()
+
+    def mapped(self, centre: npt.NDArray[np.float64], inverse: npt.NDArray[np.float64]) -> RayScene:
+        """Return this scene as the image ``c + A (x - c)`` of its mesh, sharing its rays.
+
+        Parameters
+        ----------
+        centre : (3,) float
+            The fixed point ``c`` of the map.
+        inverse : (3, 3) float
+            ``A^-1``, symmetric (a scaling along and across a plane's normal).
+        """
+        image = copy.copy(self)
+        image._maps = ((centre, inverse), *self._maps)
+        return image
 
     def first_hit(
         self,
@@ -86,6 +107,9 @@ class RayScene:
         distance : (r,) float
             Distance to the hit, ``inf`` for a miss.
         """
+        for centre, inverse in self._maps:
+            origins = (np.asarray(origins, dtype=float) - centre) @ inverse + centre
+            directions = np.asarray(directions, float) @ inverse
         r = len(origins)
         if r == 0:
             return np.zeros(0, np.int64), np.zeros(0)

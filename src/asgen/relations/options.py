@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from asgen.directions import MODEL_AXES, axis_label
 from asgen.errors import ModelError
-from asgen.model.config import MAX_TOLERANCE_FRACTION, ModelConfig
+from asgen.model.settings import MAX_TOLERANCE_FRACTION, ModelConfig
 
 if TYPE_CHECKING:
     from asgen.model.assembly import Assembly

@@ -36,7 +36,7 @@ import numpy as np
 import trimesh
 
 from asgen.model.assembly import Assembly, Part
-from asgen.model.config import ModelConfig
+from asgen.model.settings import ModelConfig
 from asgen.synth.drive_units import (
     DriveUnitSpec,
     PulleySpec,

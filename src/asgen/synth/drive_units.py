@@ -49,7 +49,7 @@ from scipy.spatial import ConvexHull
 
 from asgen.errors import ModelError
 from asgen.model.assembly import Assembly, Part
-from asgen.model.config import ModelConfig
+from asgen.model.settings import ModelConfig
 from asgen.synth.shapes import box
 
 RingKind = Literal["rubber_band", "belt", "chain"]

@@ -30,7 +30,7 @@ import trimesh
 
 from asgen.errors import ModelError
 from asgen.model.assembly import Assembly, Part
-from asgen.model.config import ModelConfig
+from asgen.model.settings import ModelConfig
 from asgen.synth.shapes import box
 
 

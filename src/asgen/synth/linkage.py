@@ -22,7 +22,7 @@ from __future__ import annotations
 import trimesh
 
 from asgen.model.assembly import Assembly, Part
-from asgen.model.config import ModelConfig
+from asgen.model.settings import ModelConfig
 from asgen.synth.shapes import box
 
 
