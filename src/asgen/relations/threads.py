@@ -253,7 +253,7 @@ def read_threads(
     parts : list of PartGeometry
         The prepared parts.
     patches : dict
-        ``{(i, j): ContactPatch}`` of the assembled pose (``compute.find_contacts``).
+        ``{(i, j): ContactPatch}`` of the assembled pose (``stages.contacts.find_contacts``).
     tol : Tolerances
         Contact and penetration tolerances, overlap limit, sample spacing, angle tolerance.
     axes : (3, 3) float
