@@ -8,7 +8,7 @@ import trimesh
 
 from asgen.errors import ModelError
 from asgen.model import ModelConfig, PartConfig, end_piece_meshes, load_assembly, read_config
-from asgen.relations.options import RelationOptions
+from asgen.relations.options import RelationOptions, options_of
 
 
 def _write_parts(folder: Path, names: list[str]) -> None:
@@ -148,6 +148,11 @@ def test_settings_reach_the_assembly(tmp_path: Path) -> None:
     # a flag given on the command line wins over the file; one not given leaves it
     flagged = RelationOptions.from_config(assembly.config, up="-y", contact_tolerance=None)
     assert (flagged.up, flagged.contact_tolerance) == ("-y", 0.25)
+    # options given in code: each one set wins, the file fills the rest
+    given = options_of(assembly, RelationOptions(contact_tolerance=0.1))
+    assert (given.up, given.contact_tolerance, given.penetration_tolerance) == ("+z", 0.1, 0.125)
+    with pytest.raises(ValueError, match="no relation option contact"):
+        RelationOptions.from_config(assembly.config, contact=0.1)
     assert assembly.parts[1].kind == "ring"
     assert assembly.parts[1].kind_source == "file"
     # the pattern that matched nothing is a warning, not an error

@@ -84,6 +84,9 @@ def test_cache_misses_on_a_changed_mesh_option_or_version(
     assert cache_key(boxes, RelationOptions(contact_tolerance=0.2)) != key
     assert cache_key(boxes, RelationOptions(up="+x")) != key
     assert cache_key(boxes, options, b"[support]\nfriction = 0.5\n") != key
+    # settings given in code, with no file: they reach the key through Assembly.config
+    tighter = dataclasses.replace(boxes.config, contact_tolerance=0.2)
+    assert cache_key(dataclasses.replace(boxes, config=tighter), options) != key
     monkeypatch.setattr(asgen, "__version__", asgen.__version__ + ".post1")
     assert cache_key(boxes, options) != key
 
