@@ -1,5 +1,6 @@
 """asgen.toml: parsing, validation with clear errors, and its effect on loading."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -161,6 +162,20 @@ def test_settings_reach_the_assembly(tmp_path: Path) -> None:
     ]
     # the meshes are not rescaled: model units stay as the file has them
     assert np.allclose(assembly.parts[0].mesh.bounds, [[-5, -5, -5], [5, 5, 5]])
+
+
+def test_a_huge_tolerance_set_in_code_names_its_source() -> None:
+    from asgen.relations.options import assembly_tolerances
+    from asgen.synth.rigid import stacked_boxes
+
+    boxes = stacked_boxes()
+    huge = dataclasses.replace(
+        boxes, config=ModelConfig(penetration_tolerance=1e9, source="m.toml")
+    )
+    with pytest.raises(ModelError, match=r"^m\.toml: tolerances\.penetration = 1e\+09 is more"):
+        assembly_tolerances(huge, options_of(huge))
+    with pytest.raises(ModelError, match=r"^relation option penetration_tolerance = 2e\+09"):
+        assembly_tolerances(huge, options_of(huge, RelationOptions(penetration_tolerance=2e9)))
 
 
 def test_defaults_without_file(tmp_path: Path) -> None:

@@ -30,6 +30,12 @@ SAMPLE_BUDGET = 200_000
 #: A given spacing may ask for at most this many times ``SAMPLE_BUDGET`` samples.
 SAMPLE_BUDGET_FACTOR = 50
 
+#: The ``asgen.toml`` keys of the options it can set (``RelationOptions.from_config``).
+_CONFIG_KEYS = {
+    "contact_tolerance": "tolerances.contact",
+    "penetration_tolerance": "tolerances.penetration",
+    "clearance_limit": "tolerances.clearance",
+}
 #: Largest length option (tolerances, overlap limit, spacing), as a fraction of the diagonal.
 MAX_LENGTH_FRACTION = MAX_TOLERANCE_FRACTION
 
@@ -261,7 +267,8 @@ def assembly_tolerances(assembly: Assembly, options: RelationOptions) -> Toleran
     ------
     ModelError
         A given length is more than ``MAX_LENGTH_FRACTION`` of the diagonal (every part would
-        touch every other; the message names the option), or a given sample spacing would ask
+        touch every other; the message names the option, or the file and key of a setting
+        from ``asgen.toml``), or a given sample spacing would ask
         for more than ``SAMPLE_BUDGET_FACTOR * SAMPLE_BUDGET`` samples.
     """
     scale = assembly.scale()
@@ -274,10 +281,15 @@ def assembly_tolerances(assembly: Assembly, options: RelationOptions) -> Toleran
         if value is None:
             return default
         if value > MAX_LENGTH_FRACTION * scale:
+            key = _CONFIG_KEYS.get(name)
+            config = assembly.config
+            source = f"relation option {name}"
+            if key is not None and getattr(config, name) == value:  # the model's own setting
+                source = f"{config.source or 'asgen.toml'}: {key}"
             raise ModelError(
-                f"relation option {name} = {value:g} is more than {MAX_LENGTH_FRACTION:.0%} of "
-                f"the model's diagonal ({scale:.4g}): a length that large makes every part "
-                "touch every other; give a smaller one"
+                f"{source} = {value:g} is more than {MAX_LENGTH_FRACTION:.0%} of the model's "
+                f"diagonal ({scale:.4g}): a length that large makes every part touch every "
+                "other; give a smaller one"
             )
         return float(value)
 
