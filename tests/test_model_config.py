@@ -1,5 +1,6 @@
 """asgen.toml: parsing, validation with clear errors, and its effect on loading."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -8,6 +9,7 @@ import trimesh
 
 from asgen.errors import ModelError
 from asgen.model import ModelConfig, PartConfig, end_piece_meshes, load_assembly, read_config
+from asgen.relations.options import RelationOptions, options_of
 
 
 def _write_parts(folder: Path, names: list[str]) -> None:
@@ -138,9 +140,20 @@ def test_settings_reach_the_assembly(tmp_path: Path) -> None:
     assembly = load_assembly(tmp_path)
     assert assembly.names == ("01_base", "02_plate", "m30_stud")  # m3_* is not m30_*
     assert assembly.units == "cm"
-    assert assembly.up == "+z"
-    assert assembly.contact_tolerance == 0.25
-    assert assembly.penetration_tolerance == 0.125
+    options = RelationOptions.from_config(assembly.config)
+    assert (options.up, options.contact_tolerance, options.penetration_tolerance) == (
+        "+z",
+        0.25,
+        0.125,
+    )
+    # a flag given on the command line wins over the file; one not given leaves it
+    flagged = RelationOptions.from_config(assembly.config, up="-y", contact_tolerance=None)
+    assert (flagged.up, flagged.contact_tolerance) == ("-y", 0.25)
+    # options given in code: each one set wins, the file fills the rest
+    given = options_of(assembly, RelationOptions(contact_tolerance=0.1))
+    assert (given.up, given.contact_tolerance, given.penetration_tolerance) == ("+z", 0.1, 0.125)
+    with pytest.raises(ValueError, match="no relation option contact"):
+        RelationOptions.from_config(assembly.config, contact=0.1)
     assert assembly.parts[1].kind == "ring"
     assert assembly.parts[1].kind_source == "file"
     # the pattern that matched nothing is a warning, not an error
@@ -151,11 +164,25 @@ def test_settings_reach_the_assembly(tmp_path: Path) -> None:
     assert np.allclose(assembly.parts[0].mesh.bounds, [[-5, -5, -5], [5, 5, 5]])
 
 
+def test_a_huge_tolerance_set_in_code_names_its_source() -> None:
+    from asgen.relations.options import assembly_tolerances
+    from asgen.synth.rigid import stacked_boxes
+
+    boxes = stacked_boxes()
+    huge = dataclasses.replace(
+        boxes, config=ModelConfig(penetration_tolerance=1e9, source="m.toml")
+    )
+    with pytest.raises(ModelError, match=r"^m\.toml: tolerances\.penetration = 1e\+09 is more"):
+        assembly_tolerances(huge, options_of(huge))
+    with pytest.raises(ModelError, match=r"^relation option penetration_tolerance = 2e\+09"):
+        assembly_tolerances(huge, options_of(huge, RelationOptions(penetration_tolerance=2e9)))
+
+
 def test_defaults_without_file(tmp_path: Path) -> None:
     _write_parts(tmp_path, ["a", "b"])
     assembly = load_assembly(tmp_path)
-    assert (assembly.units, assembly.up) == ("mm", None)
-    assert (assembly.contact_tolerance, assembly.penetration_tolerance) == (None, None)
+    assert assembly.units == "mm"
+    assert RelationOptions.from_config(assembly.config) == RelationOptions()
 
 
 def test_config_argument_replaces_file(tmp_path: Path) -> None:
@@ -163,7 +190,7 @@ def test_config_argument_replaces_file(tmp_path: Path) -> None:
     _toml(tmp_path, "this is not toml")
     assembly = load_assembly(tmp_path, ModelConfig(up="-x", exclude=("b",)))
     assert assembly.names == ("a",)
-    assert assembly.up == "-x"
+    assert RelationOptions.from_config(assembly.config).up == "-x"
 
 
 def test_part_named_in_file_must_exist(tmp_path: Path) -> None:
@@ -234,7 +261,7 @@ def test_clearance_tolerance_reaches_the_relations(tmp_path):
     trimesh.creation.box((10, 10, 10)).export(tmp_path / "a.stl")
     (tmp_path / "asgen.toml").write_text("[tolerances]\nclearance = 0\n")
     assembly = load_assembly(tmp_path)
-    assert assembly.clearance_limit == 0.0
+    assert RelationOptions.from_config(assembly.config).clearance_limit == 0.0
     assert compute_relations(assembly).clearance_limit == 0.0
     (tmp_path / "asgen.toml").write_text("[tolerances]\nclearance = 0.7\n")
     assert compute_relations(load_assembly(tmp_path)).clearance_limit == 0.7
