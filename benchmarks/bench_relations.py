@@ -9,7 +9,7 @@ WRS belt drive with every part rigid, as loaded (the belt a ring: the ``deform``
 as loaded with ``04_motor`` re-meshed to 631 808 triangles (each triangle split in four, three
 times: the same shape), whose relations must equal the baseline's (checked, ``same``);
 ``blocks n`` (``asgen.synth.rigid.block_grid``: drilled blocks with pins on a base
-plate) and ``pegs n`` (``asgen.synth.drive_units.build_peg_grid``: blocks, pegs and
+plate) and ``pegs n`` (``asgen.synth.peg_grid.build_peg_grid``: blocks, pegs and
 collars), if available.
 """
 
@@ -67,7 +67,7 @@ def _wrs() -> list[tuple[str, Assembly]]:
 
 def _pegs(n: int) -> Assembly | None:
     try:
-        from asgen.synth.drive_units import build_peg_grid
+        from asgen.synth.peg_grid import build_peg_grid
     except ImportError:
         return None
     return build_peg_grid(n)

@@ -45,7 +45,7 @@ def stage(name, start):
     out["stages"][name] = {"seconds": seconds, "peak_mb": round(peak(), 1)}
 t = time.perf_counter()
 if task["kind"] == "grid":
-    from asgen.synth.drive_units import build_peg_grid
+    from asgen.synth.peg_grid import build_peg_grid
     assembly = build_peg_grid(task["n"])
 else:
     from asgen.model import load_assembly

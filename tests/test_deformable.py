@@ -20,13 +20,8 @@ from asgen.relations.deformable import (
 )
 from asgen.relations.geometry import prepare_part
 from asgen.relations.values import Deformation, Relations
-from asgen.synth.drive_units import (
-    build_drive_unit,
-    hull_centreline,
-    rubber_band_drive,
-    torus_ring,
-    wire_unit,
-)
+from asgen.synth.drive_units import build_drive_unit, rubber_band_drive, wire_unit
+from asgen.synth.sweeps import hull_centreline, torus_ring
 from helpers import scale_ring_mesh
 
 ALL_BLOCKED = [False] * 6

@@ -17,14 +17,13 @@ from asgen.synth.drive_units import (
     PulleySpec,
     belt_drive,
     build_drive_unit,
-    build_peg_grid,
     chain_drive,
-    hull_centreline,
     rubber_band_drive,
     sample_drive_unit_spec,
-    torus_ring,
     wire_unit,
 )
+from asgen.synth.peg_grid import build_peg_grid
+from asgen.synth.sweeps import hull_centreline, torus_ring
 
 TOUCH = 1e-3  # mm: closer than this is touching
 OVERLAP_VOLUME = 1e-3  # mm^3: a touching pair may overlap by meshing error, never more

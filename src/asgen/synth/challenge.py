@@ -36,16 +36,9 @@ import numpy as np
 import trimesh
 
 from asgen.model.assembly import Assembly, Part
-from asgen.synth.drive_units import (
-    DriveUnitSpec,
-    PulleySpec,
-    _closed,
-    _difference,
-    _pin,
-    _revolve_y,
-    _ring_part,
-)
+from asgen.synth.drive_units import DriveUnitSpec, PulleySpec, ring_part
 from asgen.synth.shapes import box
+from asgen.synth.sweeps import closed_solid, cut, revolve_y, rod_z
 
 _SOURCE = "asgen.synth.challenge"
 
@@ -72,7 +65,7 @@ def _annulus(
 ) -> trimesh.Trimesh:
     """Make a ring of radii ``r_in .. r_out`` along +y, ``y0 .. y1``, about ``(x, ., z)``."""
     profile = [[r_in, 0.0], [r_out, 0.0], [r_out, y1 - y0], [r_in, y1 - y0]]
-    return _revolve_y(profile, x, y0, z, 64)
+    return revolve_y(profile, x, y0, z, 64)
 
 
 def challenge_drive() -> Assembly:
@@ -105,11 +98,11 @@ def challenge_drive() -> Assembly:
     def add(name: str, mesh: trimesh.Trimesh) -> None:
         parts.append(Part(name, mesh, source=_SOURCE))
 
-    screw_holes = [_pin(screw_r, float(x), screw_y, -1.0, s.base_t + 1.0, 64) for x in screw_xs]
+    screw_holes = [rod_z(screw_r, float(x), screw_y, -1.0, s.base_t + 1.0, 64) for x in screw_xs]
     base = box([x_lo, -s.head_len - 10.0, 0.0], [x_hi, shaft_end + 10.0, s.base_t])
-    add("base", _difference(base, screw_holes, "base"))
+    add("base", cut(base, screw_holes, "base"))
     bores = [
-        _revolve_y(
+        revolve_y(
             [[0.0, 0.0], [bearing_r, 0.0], [bearing_r, s.plate_t + 2.0], [0.0, s.plate_t + 2.0]],
             p.x,
             -1.0,
@@ -119,19 +112,19 @@ def challenge_drive() -> Assembly:
         for p in s.pulleys
     ]
     blind = [
-        _pin(screw_r, float(x), screw_y, s.base_t - 1.0, s.base_t + screw_depth, 64)
+        rod_z(screw_r, float(x), screw_y, s.base_t - 1.0, s.base_t + screw_depth, 64)
         for x in screw_xs
     ]
     plate = box([x_lo, 0.0, s.base_t], [x_hi, s.plate_t, z_hi])
-    add("plate", _difference(plate, bores + blind, "plate"))
+    add("plate", cut(plate, bores + blind, "plate"))
     for k, x in enumerate(screw_xs, start=1):
-        shank = _pin(screw_r, float(x), screw_y, 0.0, s.base_t + screw_depth, 64)
-        head = _pin(screw_head_r, float(x), screw_y, -2.5, 0.0, 64)
+        shank = rod_z(screw_r, float(x), screw_y, 0.0, s.base_t + screw_depth, 64)
+        head = rod_z(screw_head_r, float(x), screw_y, -2.5, 0.0, 64)
         screw = trimesh.boolean.union([shank, head], engine="manifold")
-        add(f"screw_{k}", _closed(screw, "screw"))
+        add(f"screw_{k}", closed_solid(screw, "screw"))
     for k, p in enumerate(s.pulleys, start=1):
         add(f"bearing_{k}", _annulus(shaft_r, bearing_r, p.x, 0.0, s.plate_t, p.z))
-        shaft = _revolve_y(
+        shaft = revolve_y(
             [
                 [0.0, -s.head_len],
                 [s.head_r, -s.head_len],
@@ -158,9 +151,9 @@ def challenge_drive() -> Assembly:
             [p.r_flange, width],
             [shaft_r, width],
         ]
-        add(f"pulley_{k}", _revolve_y(profile, p.x, y0, p.z, 2 * s.arc_samples // 4))
+        add(f"pulley_{k}", revolve_y(profile, p.x, y0, p.z, 2 * s.arc_samples // 4))
         add(f"washer_{k}", _annulus(shaft_r, washer_r, p.x, washer_y, nut_y, p.z))
         add(f"nut_{k}", _annulus(shaft_r, nut_r, p.x, nut_y, nut_y + 3.0, p.z))
-    band = _ring_part(s)
+    band = ring_part(s)
     parts.append(Part("rubber_band", band.mesh, kind="ring", kind_source="name", source=_SOURCE))
     return Assembly(tuple(parts), units="mm", up="+z", source=_SOURCE)

@@ -1,4 +1,4 @@
-"""Parametric drive units with deformable parts, and a large rigid assembly for benchmarks.
+"""Parametric drive units with deformable parts: the paper's Case Study 3 products.
 
 A drive unit is what the paper's Case Study 3 plans: a base plate, an upright plate, shafts
 through the plate, flanged pulleys (or sprockets) on the shafts, and a ring-shaped part round
@@ -45,19 +45,25 @@ from typing import Literal, cast
 import numpy as np
 import numpy.typing as npt
 import trimesh
-from scipy.spatial import ConvexHull
 
 from asgen.errors import ModelError
 from asgen.model.assembly import Assembly, Part
 from asgen.synth.shapes import box
+from asgen.synth.sweeps import (
+    cut,
+    fillet,
+    hull_centreline,
+    revolve_y,
+    rod_y,
+    rod_z,
+    round_section,
+    sweep_section,
+)
 
 RingKind = Literal["rubber_band", "belt", "chain"]
 RING_KINDS: tuple[str, ...] = ("rubber_band", "belt", "chain")
 
 _Y = np.array([0.0, 1.0, 0.0])
-_Z_TO_Y = np.array(
-    [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
-)  # rotation about x by -90 degrees: maps +z to +y
 
 
 @dataclass(frozen=True, slots=True)
@@ -287,179 +293,6 @@ def sample_drive_unit_spec(
     return DriveUnitSpec(ring=ring, pulleys=tuple(pulleys), ring_radius=ring_radius, wires=wires)
 
 
-# ---------------------------------------------------------------------------------------------
-# mesh primitives
-
-
-def _closed(mesh: trimesh.Trimesh, what: str) -> trimesh.Trimesh:
-    """Orient a mesh outward and check it is closed."""
-    if mesh.volume < 0:
-        mesh.invert()
-    if not mesh.is_watertight or mesh.volume <= 0:
-        raise ModelError(f"synthetic {what}: mesh is not a closed solid")
-    return mesh
-
-
-def _revolve_y(
-    profile: npt.ArrayLike, x: float, y0: float, z: float, sections: int
-) -> trimesh.Trimesh:
-    """Revolve a closed ``(radius, axial)`` profile about the line ``(x, ., z)`` along +y."""
-    prof = np.asarray(profile, dtype=float)
-    if not np.allclose(prof[0], prof[-1]):
-        prof = np.vstack([prof, prof[:1]])
-    transform = _Z_TO_Y.copy()
-    transform[:3, 3] = (x, y0, z)
-    mesh = trimesh.creation.revolve(prof, sections=sections, transform=transform)
-    return _closed(mesh, "solid of revolution")
-
-
-def _rod_y(
-    radius: float, x: float, y0: float, y1: float, z: float, sections: int
-) -> trimesh.Trimesh:
-    """Make a cylinder along +y from ``y0`` to ``y1`` (revolved: holes cut with it coincide)."""
-    return _revolve_y(
-        [[0.0, 0.0], [radius, 0.0], [radius, y1 - y0], [0.0, y1 - y0]], x, y0, z, sections
-    )
-
-
-def _difference(solid: trimesh.Trimesh, tools: list[trimesh.Trimesh], what: str) -> trimesh.Trimesh:
-    if not tools:
-        return solid
-    out = trimesh.boolean.difference([solid, *tools], engine="manifold")
-    return _closed(out, what)
-
-
-def hull_centreline(
-    centres: npt.ArrayLike, radii: npt.ArrayLike, arc_samples: int = 256
-) -> npt.NDArray[np.float64]:
-    """Centreline of a ring round circles: the boundary of the convex hull of the circles.
-
-    Each circle is sampled as the regular polygon that circumscribes it, so the returned
-    closed polyline never comes closer than ``radii[i]`` to ``centres[i]``.
-
-    Parameters
-    ----------
-    centres : (k, 2) float
-        Circle centres in the ring's plane.
-    radii : (k,) float
-        Circle radii.
-    arc_samples : int
-        Polygon vertices per full circle.
-
-    Returns
-    -------
-    (m, 2) float
-        The hull's vertices, counter-clockwise, not repeating the first.
-
-    Examples
-    --------
-    >>> line = hull_centreline([[0.0, 0.0], [10.0, 0.0]], [1.0, 1.0], arc_samples=64)
-    >>> bool(np.all(np.hypot(line[:, 0] - np.clip(line[:, 0], 0, 10), line[:, 1]) >= 1.0))
-    True
-    """
-    centres = np.atleast_2d(np.asarray(centres, dtype=float))
-    radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(centres),))
-    angles = 2.0 * np.pi * np.arange(arc_samples) / arc_samples
-    unit = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    scale = radii / math.cos(math.pi / arc_samples)
-    points = (centres[:, None, :] + scale[:, None, None] * unit[None]).reshape(-1, 2)
-    if len(centres) == 1:
-        return points
-    hull = ConvexHull(points)
-    return points[hull.vertices]  # counter-clockwise for 2-D input
-
-
-def sweep_section(
-    centreline: npt.ArrayLike, section: npt.ArrayLike, normal: npt.ArrayLike, closed: bool = True
-) -> trimesh.Trimesh:
-    """Sweep a convex planar section along a polyline lying in a plane.
-
-    Parameters
-    ----------
-    centreline : (m, 3) float
-        The path, in a plane with normal ``normal``; a closed path is counter-clockwise seen
-        from ``normal``.
-    section : (k, 2) float
-        Convex section polygon as offsets ``(outward, along normal)`` from the path, in order
-        round the polygon.
-    normal : (3,) float
-        Normal of the path's plane.
-    closed : bool
-        Closed ring (True) or an open tube with flat caps at both ends.
-
-    Returns
-    -------
-    trimesh.Trimesh
-        A closed, outward-oriented mesh with ``m * k`` vertices.
-    """
-    path = np.asarray(centreline, dtype=float)
-    sec = np.asarray(section, dtype=float)
-    axis = np.asarray(normal, dtype=float)
-    axis = axis / np.linalg.norm(axis)
-    m, k = len(path), len(sec)
-    if closed:
-        tangent = np.roll(path, -1, axis=0) - np.roll(path, 1, axis=0)
-    else:
-        tangent = np.gradient(path, axis=0)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    outward = np.cross(tangent, axis)
-    outward /= np.linalg.norm(outward, axis=1, keepdims=True)
-    vertices = (
-        path[:, None, :]
-        + sec[None, :, 0, None] * outward[:, None, :]
-        + sec[None, :, 1, None] * axis[None, None, :]
-    ).reshape(-1, 3)
-    i = np.arange(m if closed else m - 1)[:, None]
-    j = np.arange(k)[None, :]
-    a = i * k + j
-    b = ((i + 1) % m) * k + j
-    c = ((i + 1) % m) * k + (j + 1) % k
-    d = i * k + (j + 1) % k
-    faces = np.concatenate(
-        [np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]
-    )
-    if not closed:
-        fan = np.stack([np.zeros(k - 2, int), np.arange(1, k - 1), np.arange(2, k)], axis=1)
-        faces = np.concatenate([faces, fan, fan[:, ::-1] + (m - 1) * k])
-    mesh = trimesh.Trimesh(vertices, faces, process=False)
-    return _closed(mesh, "swept section")
-
-
-def round_section(radius: float, samples: int) -> npt.NDArray[np.float64]:
-    """Regular polygon section of a round ring, ``(samples, 2)``, vertices on the circle."""
-    angles = 2.0 * np.pi * np.arange(samples) / samples
-    return radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-
-
-def torus_ring(
-    centre: npt.ArrayLike,
-    normal: npt.ArrayLike,
-    radius: float,
-    tube_radius: float,
-    arc_samples: int = 128,
-    section_samples: int = 16,
-) -> trimesh.Trimesh:
-    """Make a round ring (O-ring) of centreline radius ``radius`` round ``centre``.
-
-    The ring lies in the plane through ``centre`` perpendicular to ``normal``.
-
-    The centreline polygon circumscribes the circle of ``radius``; the section polygon has its
-    vertices on the circle of ``tube_radius``.
-    """
-    axis = np.asarray(normal, float) / np.linalg.norm(normal)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(axis, helper)
-    u /= np.linalg.norm(u)
-    v = np.cross(axis, u)
-    line2 = hull_centreline([[0.0, 0.0]], [radius], arc_samples)
-    line3 = np.asarray(centre, float) + line2[:, :1] * u + line2[:, 1:] * v
-    return sweep_section(line3, round_section(tube_radius, section_samples), axis)
-
-
-# ---------------------------------------------------------------------------------------------
-# drive units
-
-
 def _pulley_y0(spec: DriveUnitSpec) -> float:
     return spec.plate_t + spec.gap
 
@@ -468,7 +301,8 @@ def _pulley_width(spec: DriveUnitSpec) -> float:
     return 2.0 * spec.flange_w + spec.groove_w
 
 
-def _ring_part(spec: DriveUnitSpec) -> Part:
+def ring_part(spec: DriveUnitSpec) -> Part:
+    """Make the ring (kind ring) of ``spec`` round its pulleys' grooves, in the assembled pose."""
     centres = np.array([[p.x, p.z] for p in spec.pulleys])
     y_mid = _pulley_y0(spec) + spec.flange_w + spec.groove_w / 2.0
     if spec.ring == "chain":
@@ -558,13 +392,13 @@ def build_drive_unit(spec: DriveUnitSpec) -> Assembly:
         parts.append(Part(name, mesh, source=source))
 
     add("base", box([x_lo, y_back, 0.0], [x_hi, y_front, s.base_t]))
-    holes = [_rod_y(s.shaft_r, p.x, -1.0, s.plate_t + 1.0, p.z, s.sections) for p in s.pulleys]
-    plate = _difference(box([x_lo, 0.0, s.base_t], [x_hi, s.plate_t, z_hi]), holes, "plate")
+    holes = [rod_y(s.shaft_r, p.x, -1.0, s.plate_t + 1.0, p.z, s.sections) for p in s.pulleys]
+    plate = cut(box([x_lo, 0.0, s.base_t], [x_hi, s.plate_t, z_hi]), holes, "plate")
     add("plate", plate)
     wheel = "sprocket" if s.ring == "chain" else "pulley"
     for k, p in enumerate(s.pulleys, start=1):
         fw, gw = s.flange_w, s.groove_w
-        shaft = _revolve_y(
+        shaft = revolve_y(
             [
                 [0.0, -s.head_len],
                 [s.head_r, -s.head_len],
@@ -590,9 +424,9 @@ def build_drive_unit(spec: DriveUnitSpec) -> Assembly:
             [s.shaft_r, width],
         ]
         sections = max(s.sections, 2 * s.arc_samples // 4)
-        add(f"{wheel}_{k}", _revolve_y(profile, p.x, y0, p.z, sections))
+        add(f"{wheel}_{k}", revolve_y(profile, p.x, y0, p.z, sections))
     if s.ring is not None:
-        parts.append(_ring_part(s))
+        parts.append(ring_part(s))
     if s.wires:
         parts.extend(_wire_parts(s, x_lo, x_hi, shaft_end + 5.0, y_front))
     return Assembly(tuple(parts), units="mm", up="+z", source=source)
@@ -613,8 +447,8 @@ def _wire_parts(s: DriveUnitSpec, x_lo: float, x_hi: float, y_lo: float, y_hi: f
     blocks = []
     for x_c in (xa, xb):
         body = box([x_c - 8.0, y_lo + 2.0, s.base_t], [x_c + 8.0, y_hi - 2.0, top])
-        tools = [_pin(pin_r, x_c, float(y), top - hole_depth, top + 1.0, s.sections) for y in ys]
-        blocks.append(_difference(body, tools, "terminal block"))
+        tools = [rod_z(pin_r, x_c, float(y), top - hole_depth, top + 1.0, s.sections) for y in ys]
+        blocks.append(cut(body, tools, "terminal block"))
     housing = box([xa + 20.0, y_lo + 2.0, s.base_t], [xb - 20.0, y_hi - 2.0, s.base_t + housing_h])
     parts = [
         Part("terminal_block_1", blocks[0], source=source),
@@ -624,8 +458,10 @@ def _wire_parts(s: DriveUnitSpec, x_lo: float, x_hi: float, y_lo: float, y_hi: f
     z_top = top + pin_out
     z_over = s.base_t + housing_h + wire_r
     for k, y in enumerate(ys, start=1):
-        pins = [_pin(pin_r, x_c, float(y), top - hole_depth, z_top, s.sections) for x_c in (xa, xb)]
-        path = _fillet([[xa, z_top], [xa, z_over], [xb, z_over], [xb, z_top]], 4.0, 12)
+        pins = [
+            rod_z(pin_r, x_c, float(y), top - hole_depth, z_top, s.sections) for x_c in (xa, xb)
+        ]
+        path = fillet([[xa, z_top], [xa, z_over], [xb, z_over], [xb, z_top]], 4.0, 12)
         line3 = np.column_stack([path[:, 0], np.full(len(path), y), path[:, 1]])
         # the section has vertices straight below the path, so the length rests on the
         # housing's top along a line.
@@ -633,117 +469,3 @@ def _wire_parts(s: DriveUnitSpec, x_lo: float, x_hi: float, y_lo: float, y_hi: f
         mesh = cast(trimesh.Trimesh, trimesh.util.concatenate([tube, *pins]))
         parts.append(Part(f"wire_{k}", mesh, kind="string", kind_source="name", source=source))
     return parts
-
-
-def _pin(radius: float, x: float, y: float, z0: float, z1: float, sections: int) -> trimesh.Trimesh:
-    """Make a vertical cylinder from ``z0`` to ``z1`` (revolved: holes cut with it coincide)."""
-    prof = np.array([[0.0, z0], [radius, z0], [radius, z1], [0.0, z1], [0.0, z0]])
-    mesh = trimesh.creation.revolve(prof, sections=sections)
-    mesh.apply_translation([x, y, 0.0])
-    return _closed(mesh, "pin")
-
-
-def _fillet(points: npt.ArrayLike, radius: float, samples: int) -> npt.NDArray[np.float64]:
-    """Round the inner corners of a 2-D polyline with circular arcs of ``radius``."""
-    pts = np.asarray(points, dtype=float)
-    out = [pts[0]]
-    for a, b, c in zip(pts[:-2], pts[1:-1], pts[2:], strict=True):
-        u = (a - b) / np.linalg.norm(a - b)
-        w = (c - b) / np.linalg.norm(c - b)
-        half = math.acos(float(np.clip(u @ w, -1.0, 1.0))) / 2.0
-        back = radius / math.tan(half)
-        p0, p1 = b + u * back, b + w * back
-        bis = (u + w) / np.linalg.norm(u + w)
-        centre = b + bis * radius / math.sin(half)
-        a0 = math.atan2(*(p0 - centre)[::-1])
-        a1 = math.atan2(*(p1 - centre)[::-1])
-        sweep = (a1 - a0 + math.pi) % (2 * math.pi) - math.pi
-        t = a0 + sweep * np.linspace(0.0, 1.0, samples)
-        out.extend(centre + radius * np.stack([np.cos(t), np.sin(t)], axis=1))
-    out.append(pts[-1])
-    return np.array(out)
-
-
-# ---------------------------------------------------------------------------------------------
-# a large rigid assembly
-
-
-def build_peg_grid(n: int, spacing: float = 30.0, sections: int = 32) -> Assembly:
-    """Build a rigid assembly of exactly ``n`` parts for benchmarks: a grid of pegged blocks.
-
-    Part 0 is a base plate; then cell after cell adds ``block_k`` (a box standing on the base,
-    with a blind hole from the top), ``peg_k`` (a pin in the hole, on its bottom, sticking out)
-    and ``collar_k`` (an annulus round the peg, resting on the block), until ``n`` parts exist.
-    Every part touches; pegs are inserted along z into blocks and collars.
-
-    Parameters
-    ----------
-    n : int
-        Number of parts, at least 1.
-    spacing : float
-        Distance between cell centres (mm).
-    sections : int
-        Polygon resolution of pegs and holes.
-
-    Returns
-    -------
-    Assembly
-        Units mm, up ``+z``.
-
-    Examples
-    --------
-    >>> grid = build_peg_grid(25)
-    >>> grid.n, grid.names[:4]
-    (25, ('base', 'block_1', 'peg_1', 'collar_1'))
-    """
-    if n < 1:
-        raise ModelError(f"peg grid: need at least 1 part, got {n}")
-    source = "asgen.synth.drive_units"
-    cells = math.ceil((n - 1) / 3)
-    cols = max(1, math.ceil(math.sqrt(cells)))
-    rows = max(1, math.ceil(cells / cols))
-    base_t, block, block_h, peg_r, depth, out, collar_r, collar_h = (
-        5.0,
-        20.0,
-        10.0,
-        4.0,
-        8.0,
-        7.0,
-        7.0,
-        3.0,
-    )
-    z_top = base_t + block_h
-    peg = _pin(peg_r, 0.0, 0.0, z_top - depth, z_top + out, sections)
-    hole = _pin(peg_r, 0.0, 0.0, z_top - depth, z_top + 1.0, sections)
-    block_mesh = _difference(
-        box([-block / 2, -block / 2, base_t], [block / 2, block / 2, z_top]), [hole], "block"
-    )
-    collar_prof = np.array(
-        [
-            [peg_r, z_top],
-            [collar_r, z_top],
-            [collar_r, z_top + collar_h],
-            [peg_r, z_top + collar_h],
-            [peg_r, z_top],
-        ]
-    )
-    collar = _closed(trimesh.creation.revolve(collar_prof, sections=sections), "collar")
-    parts = [
-        Part(
-            "base",
-            box(
-                [-spacing / 2, -spacing / 2, 0.0],
-                [cols * spacing - spacing / 2, rows * spacing - spacing / 2, base_t],
-            ),
-            source=source,
-        )
-    ]
-    templates = (("block", block_mesh), ("peg", peg), ("collar", collar))
-    for index in range(n - 1):
-        cell, member = divmod(index, 3)
-        row, col = divmod(cell, cols)
-        name, template = templates[member]
-        mesh = template.copy()
-        mesh.apply_translation([col * spacing, row * spacing, 0.0])
-        parts.append(Part(f"{name}_{cell + 1}", mesh, source=source))
-    return Assembly(tuple(parts), units="mm", up="+z", source=source)

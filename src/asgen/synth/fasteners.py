@@ -31,6 +31,7 @@ import trimesh
 from asgen.errors import ModelError
 from asgen.model.assembly import Assembly, Part
 from asgen.synth.shapes import box
+from asgen.synth.sweeps import cut
 
 
 def threaded_screw(
@@ -121,7 +122,7 @@ def tapped_block(
     block = box((-size[0] / 2, -size[1] / 2, -size[2]), (size[0] / 2, size[1] / 2, 0.0))
     hole = trimesh.creation.cylinder(radius=hole_radius, height=3 * size[2], sections=sections)
     hole.apply_translation([0.0, 0.0, -size[2] / 2])
-    return _difference(block, hole, "tapped block")
+    return cut(block, [hole], "tapped block")
 
 
 def hex_nut(
@@ -138,7 +139,7 @@ def hex_nut(
     prism.apply_translation([0.0, 0.0, z_top - thickness / 2])
     hole = trimesh.creation.cylinder(radius=hole_radius, height=3 * thickness, sections=sections)
     hole.apply_translation([0.0, 0.0, z_top - thickness / 2])
-    return _difference(prism, hole, "nut")
+    return cut(prism, [hole], "nut")
 
 
 def plate_with_hole(
@@ -152,7 +153,7 @@ def plate_with_hole(
     plate = box((-size[0] / 2, -size[1] / 2, z_top - thickness), (size[0] / 2, size[1] / 2, z_top))
     hole = trimesh.creation.cylinder(radius=hole_radius, height=3 * thickness, sections=sections)
     hole.apply_translation([0.0, 0.0, z_top - thickness / 2])
-    return _difference(plate, hole, "plate")
+    return cut(plate, [hole], "plate")
 
 
 def screw_in_tapped_block(
@@ -244,7 +245,7 @@ def _plate_with_holes(
         )
         hole.apply_translation([x, 0.0, (z0 + z1) / 2])
         holes.append(hole)
-    return _difference(plate, cast(trimesh.Trimesh, trimesh.util.concatenate(holes)), "plate")
+    return cut(plate, [cast(trimesh.Trimesh, trimesh.util.concatenate(holes))], "plate")
 
 
 def _disc_with_hole(
@@ -254,13 +255,4 @@ def _disc_with_hole(
     disc.apply_translation([0.0, 0.0, (z0 + z1) / 2])
     hole = trimesh.creation.cylinder(radius=hole_radius, height=3 * (z1 - z0), sections=sections)
     hole.apply_translation([0.0, 0.0, (z0 + z1) / 2])
-    return _difference(disc, hole, "washer")
-
-
-def _difference(solid: trimesh.Trimesh, tool: trimesh.Trimesh, what: str) -> trimesh.Trimesh:
-    out = trimesh.boolean.difference([solid, tool], engine="manifold")
-    if out.volume < 0:
-        out.invert()
-    if not out.is_watertight or out.volume <= 0:
-        raise ModelError(f"synthetic {what}: mesh is not a closed solid")
-    return out
+    return cut(disc, [hole], "washer")
