@@ -17,14 +17,13 @@ from asgen.synth.drive_units import (
     PulleySpec,
     belt_drive,
     build_drive_unit,
-    build_peg_grid,
     chain_drive,
-    hull_centreline,
     rubber_band_drive,
     sample_drive_unit_spec,
-    torus_ring,
     wire_unit,
 )
+from asgen.synth.peg_grid import build_peg_grid
+from asgen.synth.sweeps import hull_centreline, torus_ring
 
 TOUCH = 1e-3  # mm: closer than this is touching
 OVERLAP_VOLUME = 1e-3  # mm^3: a touching pair may overlap by meshing error, never more
@@ -116,7 +115,7 @@ def test_kinds_come_from_the_names(preset: tuple[DriveUnitSpec, Assembly]) -> No
             assert (part.kind, part.kind_source) == ("string", "name")
         else:
             assert (part.kind, part.kind_source) == ("rigid", "default")
-    assert unit.units == "mm" and unit.up == "+z"
+    assert unit.units == "mm" and unit.config.up == "+z"
 
 
 RING_NAMES = ("rubber_band", "belt", "chain")
