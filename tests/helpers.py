@@ -18,6 +18,9 @@
 - ``scalar_evaluation``, ``random_precedence``, ``random_free``, ``block``,
   ``random_relations_matrix``: plain-loop reference implementations of docs/design.md's
   definitions (feasibility, alpha, beta, the objectives) and random matrices to run them on;
+- ``dense_order_terms``, ``dense_contact_terms``: the order terms (free directions, contacts,
+  CSTD of every step) by their dense definitions over all pairs, the reference the planner's
+  bitsets and sparse contact lists are checked against;
 - ``mutations``, ``apply``, ``Mutation``: Hypothesis strategies that damage a valid document
   the way hostile or broken files do: a key dropped or a value replaced (by a value of another
   type, an extreme number, or a raw token no serialiser writes: NaN, Infinity, a 5000-digit
@@ -207,6 +210,40 @@ def scalar_evaluation(rel: Relations, order, dirs, connected: bool):
     f1 = 2 * n + alpha - beta - r if feasible else n / 2
     f2 = 12 * (n - 1) - h if feasible else 0
     return feasible, alpha, beta, r, cstd, h, f1, f2
+
+
+def dense_order_terms(rel: Relations, orders) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``allowed, touch, cstd (p, n)`` of ``fitness.OrderTerms`` over all pairs of each order.
+
+    Position-space matrices ``M[order][:, order]`` masked to the earlier steps: bit d of
+    ``allowed`` when no earlier part blocks the step along d, ``touch`` when one touches it
+    (true at step 0), ``cstd`` the sum of ``C`` over them.
+    """
+    o = np.atleast_2d(np.asarray(orders, np.int64))
+    p, n = o.shape
+    earlier = np.tri(n, n, -1, dtype=bool)  # [k, j]: step j comes before step k
+    allowed = np.zeros((p, n), np.uint8)
+    touch = np.zeros((p, n), bool)
+    cstd = np.zeros((p, n), np.int64)
+    for r, row in enumerate(o):
+        pairs = np.ix_(row, row)
+        for d in range(6):
+            hit = (~rel.free[d ^ 1][pairs] & earlier).any(axis=1)
+            allowed[r] |= np.where(hit, 0, 1 << d).astype(np.uint8)
+        touch[r] = (rel.contact[pairs] & earlier).any(axis=1)
+        cstd[r] = (rel.C[pairs].astype(np.int64) * earlier).sum(axis=1)
+    touch[:, :1] = True
+    return allowed, touch, cstd
+
+
+def dense_contact_terms(rel: Relations) -> Callable[..., tuple[np.ndarray, np.ndarray]]:
+    """A stand-in for ``sparse.contact_terms`` that ignores its lists and uses the dense pairs."""
+
+    def terms(_contacts: object, orders: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        _, touch, cstd = dense_order_terms(rel, orders)
+        return touch, cstd
+
+    return terms
 
 
 def block(free: np.ndarray, k: int, d: int, j: int) -> None:

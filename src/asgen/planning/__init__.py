@@ -24,7 +24,8 @@ from asgen.planning.io import (
 )
 from asgen.planning.local_search import Improved, improve
 from asgen.planning.locks import ensure_feasible, find_locked_parts, find_sequence
-from asgen.planning.neighbourhood import MoveScores, Neighbourhood, check_neighbourhood, score_moves
+from asgen.planning.moves import MoveScores, score_moves
+from asgen.planning.neighbourhood import Neighbourhood, check_neighbourhood
 from asgen.planning.plan import plan
 from asgen.planning.steps import Direction, Parts, Step
 from asgen.planning.values import OBJECTIVES, ExactInfo, Front, Plan, PlanOptions, RunHistory

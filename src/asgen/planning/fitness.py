@@ -8,7 +8,6 @@ A population is ``orders (p, n)`` (each row a permutation of the parts) and ``di
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -16,6 +15,7 @@ import numpy.typing as npt
 from asgen.arrays import readonly
 from asgen.directions import DOWN
 from asgen.errors import PlanError
+from asgen.planning.sparse import Contacts, contact_terms
 from asgen.relations.values import Relations
 
 
@@ -165,32 +165,34 @@ class OrderTerms:
 
 @dataclass(frozen=True, slots=True)
 class PairBits:
-    """The part-pair matrices packed as bitsets over the parts, for ``order_terms``.
+    """The part-pair matrices prepared for ``order_terms``: blocking as bitsets, contacts listed.
 
-    ``table[w, i, plane]`` holds, in word ``w``, bit ``j % 64`` for every part
-    ``j = 64 w + (0..63)`` with: planes 0-5, part i assembled along direction d is blocked
-    by j (``not free[opposite(d), i, j]``); plane 6, ``contact[i, j]``; planes 7 on, bit b of
-    ``C[i, j]`` (as many planes as the largest ``C`` needs).
+    ``table[w, i, d]`` holds, in word ``w``, bit ``j % 64`` for every part
+    ``j = 64 w + (0..63)`` that blocks part i assembled along direction d
+    (``not free[opposite(d), i, j]``). Blocking is not local (a part in line blocks from
+    afar: on the generated peg grids 5, 8 and 15 parts per part and direction at 100, 300 and
+    1,000 parts), so it stays a bitset; contacts and ``C`` are sparse and are listed
+    (``sparse.Contacts``).
 
     Parameters
     ----------
-    table : (words, n, planes) uint64
-        The packed rows, one contiguous ``(n, planes)`` block per word.
+    table : (words, n, 6) uint64
+        The packed blocking rows, one contiguous ``(n, 6)`` block per word.
+    contacts : Contacts
+        The contact pairs with their ``C``.
     """
 
     table: npt.NDArray[np.uint64]
+    contacts: Contacts
 
     @classmethod
     def of(cls, relations: Relations) -> PairBits:
-        """Pack ``relations`` (``free``, ``contact``, ``C``)."""
-        n = relations.n
-        c_bits = max(1, int(relations.C.max(initial=0)).bit_length())
-        planes = np.empty((n, 7 + c_bits, n), bool)
-        planes[:, :6] = ~relations.free[np.arange(6) ^ 1].transpose(1, 0, 2)
-        planes[:, 6] = relations.contact
-        for b in range(c_bits):
-            planes[:, 7 + b] = (relations.C >> b) & 1 == 1
-        return cls(table=readonly(pack_bits(planes).transpose(2, 0, 1), np.uint64))
+        """Pack the blocking of ``relations`` (``free``) and list its contacts (``C``)."""
+        planes = ~relations.free[np.arange(6) ^ 1].transpose(1, 0, 2)  # (i, d, j)
+        return cls(
+            table=readonly(pack_bits(planes).transpose(2, 0, 1), np.uint64),
+            contacts=Contacts.of(relations),
+        )
 
     @property
     def words(self) -> int:
@@ -217,18 +219,6 @@ def pack_bits(flags: npt.NDArray[np.bool_]) -> npt.NDArray[np.uint64]:
     return np.ascontiguousarray(packed).view("<u8").astype(np.uint64)
 
 
-def _popcount(words: npt.NDArray[np.uint64]) -> npt.NDArray[np.integer[Any]]:
-    """Set bits of each uint64 (numpy 2's ``bitwise_count``, or a byte table before it)."""
-    count = getattr(np, "bitwise_count", None)
-    if count is not None:
-        return np.asarray(count(words))
-    as_bytes = np.ascontiguousarray(words).view(np.uint8).reshape(*words.shape, 8)
-    return _BYTE_BITS[as_bytes].sum(axis=-1, dtype=np.int64)
-
-
-_BYTE_BITS = np.array([bin(b).count("1") for b in range(256)], np.int64)
-
-
 def prefix_bits(orders: npt.NDArray[np.int64], words: int) -> npt.NDArray[np.uint64]:
     """``(p, n, words) uint64``: the set of parts placed before each step, as bitsets."""
     p, n = orders.shape
@@ -249,9 +239,10 @@ def order_terms(
     """Compute the free-direction masks, contacts and CSTD of each step of ``orders``.
 
     The parts placed before each step form a bitset (a running OR of one-hot words); each
-    step's part brings its packed rows (``PairBits``), and one AND per plane gives what
-    blocks it, whether it touches a placed part and, by population counts of the bit planes
-    of ``C``, its CSTD: about ``p * n * 11 * ceil(n / 64)`` word operations.
+    step's part brings its packed blocking rows (``PairBits``), and one AND per direction
+    gives what blocks it: about ``p * n * 6 * ceil(n / 64)`` word operations. Contacts and
+    CSTD come from the listed contact pairs (``sparse.contact_terms``): about ``p * (n + e)``
+    for ``e`` contact pairs.
 
     Parameters
     ----------
@@ -273,33 +264,26 @@ def order_terms(
     (['111111', '101111'], [[0, 3]])
     """
     o = np.atleast_2d(np.asarray(orders, dtype=np.int64))
-    table = (PairBits.of(relations) if bits is None else bits).table
+    prepared = PairBits.of(relations) if bits is None else bits
+    table = prepared.table
     p, n = o.shape
-    words, _, planes = table.shape
+    words = table.shape[0]
     allowed = np.empty((p, n), np.uint8)
-    touch = np.empty((p, n), bool)
-    cstd = np.empty((p, n), np.int64)
-    c_weights = 1 << np.arange(planes - 7)
-    rows = max(1, _CHUNK // max(n * planes, 1))  # bound the (rows, n, planes) temporaries
+    rows = max(1, _CHUNK // max(n * 6, 1))  # bound the (rows, n, 6) temporaries
     for at in range(0, p, rows):
         part = o[at : at + rows]
         before = prefix_bits(part, words)
-        hits = np.zeros((*part.shape, planes), np.uint64)
-        counts = np.zeros((*part.shape, planes - 7), np.int32)
+        hits = np.zeros((*part.shape, 6), np.uint64)
         for w in range(words):  # a few words: one gather and AND each
             g = table[w][part]
             g &= before[:, :, w, None]
             hits |= g
-            counts += _popcount(g[:, :, 7:])
-        hit = hits[:, :, :7] != 0
-        allowed[at : at + rows] = np.packbits(~hit[:, :, :6], axis=2, bitorder="little")[:, :, 0]
-        touch[at : at + rows] = hit[:, :, 6]
-        cstd[at : at + rows] = counts @ c_weights
-    touch[:, :1] = True
+        allowed[at : at + rows] = np.packbits(hits == 0, axis=2, bitorder="little")[:, :, 0]
+    touch, cstd = contact_terms(prepared.contacts, o)
     return OrderTerms(allowed=allowed, touch=touch, cstd=cstd)
 
 
-_CHUNK = 1 << 20  # step-plane words gathered at once by order_terms (8 MB per temporary)
+_CHUNK = 1 << 18  # step-direction words gathered at once by order_terms (2 MB per temporary)
 
 
 def evaluate_terms(

@@ -1,7 +1,7 @@
 """The local search after the GA: no neighbour of a front plan would join the front.
 
 A Pareto local search. Every plan on the front is scored against its whole neighbourhood
-(``neighbourhood.score_moves``): every single-part move with each part keeping its direction
+(``moves.score_moves``): every single-part move with each part keeping its direction
 (the moves of the paper's Case Study 2), every single-part move with the moved part taking
 its best free direction at its new place, and every change of one step's direction. The
 neighbours that no front plan weakly dominates (in particular every neighbour that dominates
@@ -27,7 +27,7 @@ import numpy.typing as npt
 from asgen.errors import PlanError
 from asgen.planning.fitness import evaluate, fewest_changes
 from asgen.planning.holds import with_holds
-from asgen.planning.neighbourhood import move_gathers, score_moves
+from asgen.planning.moves import move_gathers, score_moves
 from asgen.planning.nsga import nondominated
 from asgen.planning.support import SupportChecker
 from asgen.relations.values import Relations
