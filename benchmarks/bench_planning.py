@@ -20,6 +20,10 @@ Rows:
 - the full ``plan()`` (feasibility check, GA, local search, exact front where small,
   neighbourhood) with its stage timings, and the GA's share of the exact front's hypervolume
   on 10-14 parts and the WRS belt drive, under both rules.
+- with ``--grid 100,300``: the full ``plan()`` with the defaults (10 runs x 100 generations,
+  population n) on generated peg grids (``asgen.synth.drive_units.build_peg_grid``, relations
+  computed once by this tree), CPU and wall seconds and peak memory, with holds and, with
+  ``--no-holds``, without them; only these rows run. ``--timeout`` bounds each plan.
 """
 
 from __future__ import annotations
@@ -74,11 +78,17 @@ if task["kind"] == "ga":
         feasible.append(float(result.evaluation.feasible.mean()))
     out = {"seconds": seconds, "feasible": float(np.mean(feasible))}
 elif task["kind"] == "plan":
+    import resource
     rel = product(task["model"])
-    t = time.process_time()
-    front = plan(rel, PlanOptions(connected=task["connected"]))
+    options = PlanOptions(connected=task["connected"])
+    if task.get("holds") is False:
+        options = PlanOptions(connected=task["connected"], holds=False)
+    t, wall = time.process_time(), time.perf_counter()
+    front = plan(rel, options)
     out = {
         "seconds": time.process_time() - t,
+        "wall": time.perf_counter() - wall,
+        "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "best": list(front.best_plan.fitness),
         "plans": len(front.plans),
         "timings": dict(front.timings),
@@ -106,17 +116,21 @@ print(json.dumps(out))
 """
 
 
-def run(task: dict, src: Path, extra: Path | None = None) -> dict:
+def run(task: dict, src: Path, extra: Path | None = None, timeout: float | None = None) -> dict:
     """Run one measurement in a fresh process against the asgen in ``src``."""
     path = [str(src)] + ([str(extra)] if extra else [])
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(path)}
-    result = subprocess.run(
-        [sys.executable, "-c", MEASURE, json.dumps(task)],
-        capture_output=True,
-        text=True,
-        env=env,
-        check=False,
-    )
+    try:
+        result = subprocess.run(
+            [sys.executable, "-c", MEASURE, json.dumps(task)],
+            capture_output=True,
+            text=True,
+            env=env,
+            check=False,
+            timeout=timeout,
+        )
+    except subprocess.TimeoutExpired:
+        return {"error": f"over {timeout:.0f} s"}
     if result.returncode:
         return {"error": result.stderr.strip().splitlines()[-1] if result.stderr else "failed"}
     return json.loads(result.stdout.strip().splitlines()[-1])
@@ -196,11 +210,46 @@ def pymoo_row(n: int, generations: int, eliminate_duplicates: bool) -> float:
     return time.process_time() - t
 
 
+def grid_rows(
+    sizes: str,
+    sources: list[tuple[str, Path, Path | None]],
+    holds: bool,
+    timeout: float | None,
+    folder: Path,
+) -> None:
+    """Plan generated peg grids with the defaults at every source, one after the other."""
+    from asgen.relations import RelationOptions
+    from asgen.relations.cache import cached_relations
+    from asgen.relations.io import write_relations
+    from asgen.synth.drive_units import build_peg_grid
+
+    print(f"plan() of peg grids, defaults (10 x 100, population n), holds {holds}:")
+    print("CPU s, wall s, peak MB, best plan")
+    for n in (int(size) for size in sizes.split(",")):
+        rel, _, _ = cached_relations(build_peg_grid(n), RelationOptions(), None)
+        path = write_relations(rel, folder / f"grid{n}.json")
+        task = {"kind": "plan", "model": str(path), "connected": True, "holds": holds}
+        for label, src, extra in sources:
+            r = run(task, src, extra, timeout)
+            if "error" in r:
+                print(f"  {n:>5} parts {label:>10}: {r['error']}", flush=True)
+                continue
+            stages = ", ".join(f"{k} {v:.1f}" for k, v in r["timings"].items())
+            print(
+                f"  {n:>5} parts {label:>10}: {r['seconds']:.1f} s CPU, {r['wall']:.1f} s wall,"
+                f" {r['peak_mb']:.0f} MB, best {tuple(r['best'])}; {stages}",
+                flush=True,
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer rows and repeats")
     parser.add_argument("--baseline", help="a git revision to compare against")
     parser.add_argument("--gripper", type=Path, help="a relations.json of the real gripper")
+    parser.add_argument("--grid", help="peg-grid sizes to plan, comma separated (only these)")
+    parser.add_argument("--no-holds", action="store_true", help="grid plans without holds")
+    parser.add_argument("--timeout", type=float, default=None, help="seconds per grid plan")
     args = parser.parse_args()
     repeats = 1 if args.quick else 2
     with tempfile.TemporaryDirectory() as tmp:
@@ -209,6 +258,9 @@ def main() -> None:
             base = extract(args.baseline, Path(tmp))
             sources.insert(0, (args.baseline, base, bolted_shim(Path(tmp))))
         labels = [label for label, _, _ in sources]
+        if args.grid:
+            grid_rows(args.grid, sources, not args.no_holds, args.timeout, Path(tmp))
+            return
 
         print("GA, population n: CPU seconds per run (min over runs and repeats), feasible share")
         print(f"{'model':>14} {'rule':>9} {'gens':>4} " + " ".join(f"{x:>22}" for x in labels))
