@@ -360,4 +360,3 @@ def move_gathers(i: npt.ArrayLike, j: npt.ArrayLike, n: int) -> npt.NDArray[np.i
     later = np.where((t >= i_) & (t < j_), t + 1, t)  # j > i: the parts between shift left
     earlier = np.where((t > j_) & (t <= i_), t - 1, t)  # j < i: they shift right
     return np.where(t == j_, i_, np.where(j_ > i_, later, earlier)).astype(np.int64)
-

@@ -202,11 +202,21 @@ def _part_centre(mesh: trimesh.Trimesh) -> tuple[float, npt.NDArray[np.float64],
     volumes = np.abs(signed)
     # A shell is closed when each of its edges joins exactly two of its triangles.
     edge_shell = np.repeat(labels, 3)
-    key = np.column_stack([edge_shell, np.asarray(mesh.edges_sorted, np.int64)])
-    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    edges = np.asarray(mesh.edges_sorted, np.int64)
+    v = max(len(vertices), 1)
+    if count * v * v < 2**62:  # one integer per (shell, edge): a flat unique, not by rows
+        key = (edge_shell * v + edges[:, 0]) * v + edges[:, 1]
+        _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    else:
+        key = np.column_stack([edge_shell, edges])
+        _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
     open_shells = np.unique(edge_shell[counts[inverse.reshape(-1)] != 2])
-    for s in open_shells:
-        volumes[s], centres[s] = _hull_moments(vertices[np.unique(faces[labels == s])])
+    if len(open_shells):
+        by_shell = np.argsort(labels, kind="stable")
+        starts = np.searchsorted(labels[by_shell], np.arange(count + 1))
+        for s in open_shells.tolist():
+            shell_faces = faces[by_shell[starts[s] : starts[s + 1]]]
+            volumes[s], centres[s] = _hull_moments(vertices[np.unique(shell_faces)])
     total = float(volumes.sum())
     if total > _FLAT * max(size, 1e-300):
         return total, (volumes @ centres) / total, "shells"
