@@ -37,7 +37,7 @@ import trimesh
 
 from asgen.model.assembly import Assembly, Part
 from asgen.model.settings import ModelConfig
-from asgen.synth.drive_units import DriveUnitSpec, PulleySpec, ring_part
+from asgen.synth.drive_units import DriveUnitSpec, PulleySpec, pulley_profile, ring_part
 from asgen.synth.shapes import box
 from asgen.synth.sweeps import closed_solid, cut, revolve_y, rod_z
 
@@ -141,17 +141,7 @@ def challenge_drive() -> Assembly:
         )
         add(f"shaft_{k}", shaft)
         add(f"spacer_{k}", _annulus(shaft_r, spacer_r, p.x, s.plate_t, y0, p.z))
-        fw, gw = s.flange_w, s.groove_w
-        profile = [
-            [shaft_r, 0.0],
-            [p.r_flange, 0.0],
-            [p.r_flange, fw],
-            [p.r_core, fw],
-            [p.r_core, fw + gw],
-            [p.r_flange, fw + gw],
-            [p.r_flange, width],
-            [shaft_r, width],
-        ]
+        profile = pulley_profile(p, shaft_r, s.flange_w, s.groove_w, width)
         add(f"pulley_{k}", revolve_y(profile, p.x, y0, p.z, 2 * s.arc_samples // 4))
         add(f"washer_{k}", _annulus(shaft_r, washer_r, p.x, washer_y, nut_y, p.z))
         add(f"nut_{k}", _annulus(shaft_r, nut_r, p.x, nut_y, nut_y + 3.0, p.z))

@@ -294,6 +294,27 @@ def sample_drive_unit_spec(
     return DriveUnitSpec(ring=ring, pulleys=tuple(pulleys), ring_radius=ring_radius, wires=wires)
 
 
+def pulley_profile(
+    pulley: PulleySpec, bore: float, flange: float, groove: float, width: float
+) -> list[list[float]]:
+    """(radius, y) outline of a grooved pulley on a shaft of radius ``bore``, to revolve.
+
+    Flanges of ``flange`` width on both sides of a groove of ``groove`` width at the core
+    radius; ``width`` in all (the back flange takes the rest).
+    """
+    p = pulley
+    return [
+        [bore, 0.0],
+        [p.r_flange, 0.0],
+        [p.r_flange, flange],
+        [p.r_core, flange],
+        [p.r_core, flange + groove],
+        [p.r_flange, flange + groove],
+        [p.r_flange, width],
+        [bore, width],
+    ]
+
+
 def _pulley_y0(spec: DriveUnitSpec) -> float:
     return spec.plate_t + spec.gap
 
@@ -414,16 +435,7 @@ def build_drive_unit(spec: DriveUnitSpec) -> Assembly:
             s.sections,
         )
         add(f"shaft_{k}", shaft)
-        profile = [
-            [s.shaft_r, 0.0],
-            [p.r_flange, 0.0],
-            [p.r_flange, fw],
-            [p.r_core, fw],
-            [p.r_core, fw + gw],
-            [p.r_flange, fw + gw],
-            [p.r_flange, width],
-            [s.shaft_r, width],
-        ]
+        profile = pulley_profile(p, s.shaft_r, fw, gw, width)
         sections = max(s.sections, 2 * s.arc_samples // 4)
         add(f"{wheel}_{k}", revolve_y(profile, p.x, y0, p.z, sections))
     if s.ring is not None:
