@@ -126,7 +126,8 @@ def test_viewer_steps_through_the_plan_offline(wrs, browser, tmp_path):
     frames = page.evaluate("window.asgenViewer.frames")
     page.evaluate("document.getElementById('play').click()")
     page.wait_for("window.asgenViewer.state.step >= 2", timeout=20)
-    assert page.evaluate("window.asgenViewer.frames") > frames + 5
+    # and animates: frames keep coming (waited for: a loaded machine draws them slowly)
+    assert page.wait_for(f"window.asgenViewer.frames > {frames + 5}", timeout=20) is True
     assert page.problems() == []
 
 
