@@ -21,6 +21,8 @@
 - ``dense_order_terms``, ``dense_contact_terms``: the order terms (free directions, contacts,
   CSTD of every step) by their dense definitions over all pairs, the reference the planner's
   bitsets and sparse contact lists are checked against;
+- ``dense_take_apart``: reverse disassembly testing every part at every step, the reference
+  the contact-following kernel of ``disassembly.rebuild`` is checked against;
 - ``mutations``, ``apply``, ``Mutation``: Hypothesis strategies that damage a valid document
   the way hostile or broken files do: a key dropped or a value replaced (by a value of another
   type, an extreme number, or a raw token no serialiser writes: NaN, Infinity, a 5000-digit
@@ -244,6 +246,75 @@ def dense_contact_terms(rel: Relations) -> Callable[..., tuple[np.ndarray, np.nd
         return touch, cstd
 
     return terms
+
+
+def dense_take_apart(
+    tables: Any,
+    orders: np.ndarray,
+    start: np.ndarray,
+    stop: np.ndarray,
+    connected: bool,
+    free_last: bool = False,
+    regrows: int | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Reverse disassembly as the planner did it before its work followed the contacts:
+    every step tests every part of every row for a free direction, a leaf and no waiting.
+
+    The reference ``disassembly.rebuild``'s orders and completeness are checked against
+    (the same tables, tree and fallback; only the choice of the part is done densely). It
+    has the signature of ``disassembly._take_apart``, so a plan can be made with it.
+    """
+    from asgen.planning.disassembly import _unstick
+    from asgen.planning.trees import Trees
+
+    o = np.asarray(orders, np.int64)
+    n, p = len(tables.contact), len(o)
+    fields, retired = tables.fields, tables.retired
+    blocks = fields.pack(tables.blocked.transpose(2, 1, 0).astype(np.int64))  # (x, k, words)
+    width = stop - start
+    sort = np.argsort(-width, kind="stable")
+    o, first, last, width = o[sort], start[sort], stop[sort], width[sort]
+    active = np.searchsorted(-width, -np.arange(int(width.max(initial=0))), side="left")
+    rows = np.arange(p)
+    key = np.empty((p, n), np.int64)
+    key[rows[:, None], o] = np.arange(1, n + 1)[None, :]
+    loose = (key > first[:, None]) & (key <= last[:, None])
+    after = key > last[:, None]
+    gone = after.astype(np.int64)
+    per_direction = np.stack([gone @ tables.blocked[e].T.astype(np.int64) for e in range(6)], -1)
+    count = fields.pack(tables.total[None] - per_direction)
+    count[~loose] += retired
+    waiting = (~after).astype(np.int64) @ tables.later
+    out = o.copy()
+    complete = np.ones(p, bool)
+    tree = None
+    if connected:
+        late = fields.zero(count) & loose & (waiting == 0) if free_last else None
+        tree = Trees.grow(tables.contact, ~loose & ~after, loose, key, late, order=tables)
+        complete &= tree.spans
+        tree.drop(np.flatnonzero(~tree.spans))
+    for i, a in enumerate(active.tolist()):
+        r = rows[:a]
+        free = fields.zero(count[:a]) & (waiting[:a] == 0)
+        candidate = free if tree is None else free & tree.leaves(a)
+        score = candidate * key[:a]
+        x = score.argmax(axis=1)
+        if not score[r, x].all():
+            stuck = score[r, x] == 0
+            grow = regrows is None or regrows > 0
+            x, broken = _unstick(tables, tree, loose[:a], key[:a], free, x, stuck, grow)
+            complete[:a] &= ~broken
+            if tree is not None and regrows is not None:
+                regrows -= 1
+        out[r, last[:a] - 1 - i] = x
+        count[:a] -= blocks[x]
+        count[r, x] += retired
+        loose[r, x] = False
+        waiting[:a] -= tables.later[x]
+        if tree is not None:
+            tree.remove(r, x)
+    unsort = np.argsort(sort)
+    return out[unsort], complete[unsort]
 
 
 def block(free: np.ndarray, k: int, d: int, j: int) -> None:

@@ -5,17 +5,28 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from asgen.planning.disassembly import rebuild
+from asgen.planning import disassembly
+from asgen.planning.disassembly import Tables, rebuild
 from asgen.planning.exact import exact_front
 from asgen.planning.fitness import evaluate, order_terms
 from asgen.planning.locks import find_sequence
 from asgen.planning.operators import break_and_join, cut_and_paste, mutate, order_crossover
+from asgen.planning.plan import plan
+from asgen.planning.plan_json import plan_to_json
 from asgen.planning.population import initial_population
 from asgen.planning.repair import repair
+from asgen.planning.values import PlanOptions
+from asgen.relations import compute_relations
 from asgen.relations.values import Relations
 from asgen.synth.bolted import bolted_relations
+from asgen.synth.peg_grid import build_peg_grid
 from asgen.synth.relations import lock_parts, random_relations
-from helpers import random_precedence, random_relations_matrix
+from helpers import (
+    dense_take_apart,
+    random_precedence,
+    random_relations_matrix,
+    without_timings,
+)
 
 
 def small_products(count: int):
@@ -74,6 +85,53 @@ def test_start_draws_every_free_choice():
     assert ((orders[:, 0] == 0) | (orders[:, 1] == 0)).all()
     assert len({tuple(o) for o in orders.tolist()}) >= 44
     assert evaluate(rel, orders, dirs).feasible.all()
+
+
+@pytest.mark.parametrize("connected", [False, True])
+def test_rebuild_equals_taking_apart_by_testing_every_part(connected):
+    """The kernel that follows the contacts (counts of blockers updated as parts leave, a
+    part's candidacy re-tested only when one of its blockers, later parts or children left)
+    chooses the parts the dense kernel chooses by testing every part at every step: on
+    small and larger random products, with precedence, locked parts, random windows, the
+    regrowing of the trees limited or not, and with the free parts joining the tree last."""
+    rng = np.random.default_rng(20261223)
+    products = [rel for _, rel in small_products(60)]
+    products += [random_relations(n, rng) for n in (30, 60, 100)]
+    products += [random_precedence(random_relations(40, rng), rng, 0.05)]
+    incomplete = regrown = 0
+    for trial, rel in enumerate(products):
+        n, p = rel.n, 24
+        orders = np.argsort(rng.random((p, n)), axis=1)
+        start = rng.integers(0, n + 1, p) * (rng.random(p) < 0.5)
+        stop = np.minimum(n, start + rng.integers(0, n + 1, p))
+        stop[: p // 3] = n
+        for free_last, regrows in ((False, None), (True, None), (False, 0), (True, 1)):
+            got = rebuild(rel, orders, orders % 6, start, connected, stop, None, free_last, regrows)
+            want, complete = dense_take_apart(
+                Tables.of(rel), orders, start, stop, connected, free_last, regrows
+            )
+            assert np.array_equal(got.orders, want), (trial, free_last, regrows)
+            assert np.array_equal(got.complete, complete), (trial, free_last, regrows)
+            incomplete += int((~complete).sum())
+            regrown += int(regrows is None and not complete.all())
+    assert incomplete > 0 and regrown > 0  # the fallback and the regrown trees were reached
+
+
+@pytest.mark.parametrize("kind", ["synthetic", "belt drive", "peg grid"])
+def test_plan_with_the_dense_kernel_writes_the_same_plan_json(kind, belt_drive, monkeypatch):
+    """A plan (start and repair by reverse disassembly) made with the kernel that tests every
+    part at every step writes the same plan.json as one made with the kernel in use."""
+    if kind == "synthetic":
+        rel = random_relations(40, np.random.default_rng(11))
+    elif kind == "belt drive":
+        rel = belt_drive
+    else:
+        rel = compute_relations(build_peg_grid(60))
+    options = PlanOptions(runs=2, generations=10, seed=3)
+    kept = plan_to_json(plan(rel, options), rel)
+    monkeypatch.setattr(disassembly, "_take_apart", dense_take_apart)
+    dense = plan_to_json(plan(rel, options), rel)
+    assert without_timings(kept) == without_timings(dense)
 
 
 @pytest.mark.parametrize("connected", [False, True])

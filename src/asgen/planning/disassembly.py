@@ -22,10 +22,14 @@ they become leaves where the contact graph allows. When even that finds none, th
 free part goes anyway and the row is marked incomplete: it fails the connected rule (the
 bounded fallback; the callers retry, and ``locks.find_sequence`` searches exhaustively).
 
-All ``p`` rows are taken apart together, a loop over the steps of the longest window with a
-handful of ``(p, n)`` array operations each (rows sorted by window length, so a step touches
-only the rows still working). Blocking counts per direction are packed into bit fields of
-one ``uint64`` per part (``_Fields``): "is some direction free" is three word operations.
+All ``p`` rows are taken apart together, a loop over the steps of the longest window (rows
+sorted by window length, so a step touches only the rows still working). The work follows the
+contacts: each part keeps, per direction, a count of the parts in place that block it (packed
+into bit fields of one ``uint64`` per part, ``_Fields``), and each row a set of its
+candidates (free, waiting on no later part, a leaf) by position in the given sequence. Taking
+part x out updates only the parts x blocks (``Tables.blocking``), those that must come before
+it (``Tables.waiting``) and its parent in the tree; the candidate latest in the sequence is
+the first set position. A step costs the parts x touches so, not ``n`` (once ``p · n²``).
 
 References
 ----------
@@ -42,6 +46,7 @@ import numpy as np
 import numpy.typing as npt
 
 from asgen.errors import PlanError
+from asgen.planning.trees import Trees
 from asgen.relations.values import Relations
 
 IntArray = npt.NDArray[np.int64]
@@ -102,9 +107,12 @@ class Tables:
     fields : _Fields
         The packing of the six blocking counts of a part (with room for the offset that
         retires a part).
-    blocks : (n, n, words) uint64
-        ``blocks[x, k]``: for each direction d, whether part x blocks part k assembled
-        along d (``not free[opposite(d), k, x]``), packed.
+    blocking : Lists
+        Per part x, the parts k it blocks in some direction (``not free[opposite(d), k,
+        x]``), each with its packed directions: what taking x out subtracts from k's counts.
+    waiting : Lists
+        Per part x, the parts k that must come before it (``precedence[k, x]``): taken apart
+        in reverse, k waits until x is out.
     retired : (words,) uint64
         Added to a part taken out (or kept in place): it never counts as free again.
     total : (n, 6) int
@@ -120,7 +128,8 @@ class Tables:
     """
 
     fields: _Fields
-    blocks: npt.NDArray[np.uint64]
+    blocking: Lists
+    waiting: Lists
     retired: npt.NDArray[np.uint64]
     total: IntArray
     blocked: npt.NDArray[np.float32]
@@ -134,16 +143,58 @@ class Tables:
         n = relations.n
         fields = _Fields.for_parts(2 * n)
         blocked = ~relations.free[np.arange(6) ^ 1]  # (6, k, x): x blocks k along d
+        x, k = np.nonzero(blocked.any(axis=0).T)
+        packed = fields.pack(blocked[:, k, x].T.astype(np.int64))
+        later = relations.precedence.T.astype(np.int64)
+        late, early = np.nonzero(later)
         return cls(
             fields=fields,
-            blocks=fields.pack(blocked.transpose(2, 1, 0).astype(np.int64)),
+            blocking=Lists.of(n, x, k, packed),
+            waiting=Lists.of(n, late, early),
             retired=fields.pack(np.full(6, n, np.int64)),
             total=blocked.sum(axis=2).T.astype(np.int64),
             blocked=blocked.astype(np.float32),
-            later=relations.precedence.T.astype(np.int64),
+            later=later,
             precedence=relations.precedence.astype(np.int64),
             contact=relations.contact,
         )
+
+
+@dataclass(frozen=True, slots=True)
+class Lists:
+    """Lists of parts per part, flattened (compressed rows), with an optional value each.
+
+    Parameters
+    ----------
+    start : (n + 1,) int
+        Part x's entries are ``start[x] .. start[x + 1] - 1``.
+    part : (e,) int
+        The listed parts.
+    value : (e, words) uint64
+        A packed value per entry (``words`` may be 0).
+    """
+
+    start: IntArray
+    part: IntArray
+    value: npt.NDArray[np.uint64]
+
+    @classmethod
+    def of(
+        cls, n: int, x: IntArray, k: IntArray, value: npt.NDArray[np.uint64] | None = None
+    ) -> Lists:
+        """List ``k[e]`` under ``x[e]`` (``x`` sorted), with ``value[e]`` (None: none)."""
+        start = np.zeros(n + 1, np.int64)
+        np.cumsum(np.bincount(x, minlength=n), out=start[1:])
+        values = np.zeros((len(k), 0), np.uint64) if value is None else value
+        return cls(start, np.asarray(k, np.int64), values)
+
+    def gather(self, rows: IntArray, x: IntArray) -> tuple[IntArray, IntArray]:
+        """Entries of parts ``x[i]`` tagged with ``rows[i]``: ``(rows, entry index)``."""
+        begin, end = self.start[x], self.start[x + 1]
+        size = end - begin
+        owner = np.repeat(rows, size)
+        entry = np.arange(int(size.sum())) + np.repeat(begin - np.cumsum(size) + size, size)
+        return owner, entry
 
 
 @dataclass(frozen=True, slots=True)
@@ -275,65 +326,109 @@ def _take_apart(
     o, first, last, width = o[sort], first[sort], last[sort], width[sort]
     active = np.searchsorted(-width, -np.arange(int(width.max(initial=0))), side="left").tolist()
     rows = np.arange(p)
-    key = np.empty((p, n), np.int64)
+    # column n of the per-part arrays is a sink that list entries may name: never a candidate
+    key = np.zeros((p, n + 1), np.int64)
     key[rows[:, None], o] = np.arange(1, n + 1)[None, :]
-    loose = (key > first[:, None]) & (key <= last[:, None])  # the window's parts
-    after = key > last[:, None]  # parts kept after the window: out from the start
-    fields, blocks, retired = tables.fields, tables.blocks, tables.retired
+    loose = np.zeros((p, n + 1), bool)
+    loose[:, :n] = (key[:, :n] > first[:, None]) & (key[:, :n] <= last[:, None])
+    after = key[:, :n] > last[:, None]  # parts kept after the window: out from the start
+    fields, retired = tables.fields, tables.retired
+    count = np.zeros((p, n + 1, fields.words), np.uint64)
     if after.any():  # (p, n, 6): blockers left once the parts after the window are out
         gone = after.astype(np.float32)
         per_direction = np.stack([gone @ tables.blocked[e].T for e in range(6)], -1)
-        count = fields.pack(tables.total[None] - np.rint(per_direction).astype(np.int64))
+        count[:, :n] = fields.pack(tables.total[None] - np.rint(per_direction).astype(np.int64))
     else:
-        count = np.broadcast_to(fields.pack(tables.total), (p, n, fields.words)).copy()
+        count[:, :n] = fields.pack(tables.total)
     count[~loose] += retired
-    scratch = np.empty_like(count)
-    scores = np.empty((p, n), np.int64)
-    later = tables.later  # later[x, k]: k must come before x
-    waiting = (~after).astype(np.int64) @ tables.later if tables.later.any() else None
+    waiting = None
+    if tables.later.any():
+        waiting = np.zeros((p, n + 1), np.int64)
+        waiting[:, :n] = (~after).astype(np.int64) @ tables.later
     out = o.copy()
     complete = np.ones(p, bool)
     tree = None
     if connected:
         late = None
         if free_last:  # the parts free from the start join last, so they tend to be leaves
-            late = fields.zero(count, scratch) & loose
+            late = fields.zero(count[:, :n]) & loose[:, :n]
             if waiting is not None:
-                late &= waiting == 0
-        tree = _Tree.grow(tables.contact, ~loose & ~after, loose, key, late, order=tables)
+                late &= waiting[:, :n] == 0
+        tree = Trees.grow(
+            tables.contact, ~loose[:, :n] & ~after, loose[:, :n], key[:, :n], late, order=tables
+        )
     if tree is not None:  # parts the tree cannot reach: the rule fails whatever the order
         complete &= tree.spans
         tree.drop(np.flatnonzero(~tree.spans))
+    # place[r, b]: the part of key n - b is a candidate (the latest in the sequence first);
+    # the per-part state is read through flat indices r * (n + 1) + k (one-axis gathers)
+    place = np.zeros((p, n), bool)
+    stride = n + 1
+    flat_count = count.reshape(p * stride, fields.words)
+    flat_loose, flat_key = loose.reshape(-1), key.reshape(-1)
+    flat_waiting = None if waiting is None else waiting.reshape(-1)
+
+    def candidates(at: IntArray, counted: bool = False) -> None:
+        """Mark the parts at flat indices ``at`` that are candidates (``counted``: free)."""
+        ok = flat_loose[at]
+        if not counted:
+            ok &= fields.zero(flat_count[at])
+        if flat_waiting is not None:
+            ok &= flat_waiting[at] == 0
+        if tree is not None:
+            ok &= tree.children.reshape(-1)[at] <= 0
+        at = at[ok]
+        place[at // stride, n - flat_key[at]] = True
+
+    def recount(idx: IntArray) -> None:
+        place[idx] = False
+        candidates((idx[:, None] * stride + np.arange(n)).ravel())
+
+    recount(rows)
     for i, a in enumerate(active):
         r = rows[:a]
-        free = fields.zero(count[:a], scratch[:a])
-        if waiting is not None:
-            free &= waiting[:a] == 0
-        candidate = free if tree is None else free & tree.leaves(a)
-        score = np.multiply(candidate, key[:a], out=scores[:a])
-        x = score.argmax(axis=1)
-        if not score[r, x].all():
-            stuck = score[r, x] == 0
+        b = place[:a].argmax(axis=1)
+        x = o[r, n - 1 - b]
+        if not place[r, b].all():
+            stuck = ~place[r, b]
+            idx = np.flatnonzero(stuck)
+            free = np.zeros((a, n), bool)
+            free[idx] = fields.zero(count[idx, :n]) & loose[idx, :n]
+            if waiting is not None:
+                free[idx] &= waiting[idx, :n] == 0
             grow = regrows is None or regrows > 0
-            x, broken = _unstick(tables, tree, loose[:a], key[:a], free, x, stuck, grow)
+            x, broken = _unstick(tables, tree, loose[:a, :n], key[:a, :n], free, x, stuck, grow)
             complete[:a] &= ~broken
-            if tree is not None and regrows is not None:
-                regrows -= 1
+            if tree is not None:
+                recount(idx)
+                if regrows is not None:
+                    regrows -= 1
         out[r, last[:a] - 1 - i] = x
-        count[:a] -= blocks[x]
-        count[r, x] += retired
-        loose[r, x] = False
-        if waiting is not None:
-            waiting[:a] -= later[x]
+        place[r, n - key[r, x]] = False
+        at = r * stride + x
+        flat_loose[at] = False
+        flat_count[at] += retired
+        owner, entry = tables.blocking.gather(r, x)
+        at = owner * stride + tables.blocking.part[entry]
+        left = flat_count[at] - tables.blocking.value[entry]
+        flat_count[at] = left
+        candidates(at[fields.zero(left)], counted=True)  # a count reached zero: now free
+        if flat_waiting is not None:
+            owner, entry = tables.waiting.gather(r, x)
+            at = owner * stride + tables.waiting.part[entry]
+            flat_waiting[at] -= 1
+            candidates(at[flat_waiting[at] == 0])
         if tree is not None:
+            parent = tree.parent[r, x]
             tree.remove(r, x)
+            candidates(r * stride + parent)
     unsort = np.argsort(sort)
     return out[unsort], complete[unsort]
 
 
 def _unstick(
     tables: Tables,
-    tree: _Tree | None,
+    tree: Trees | None,
     loose: BoolArray,
     key: IntArray,
     free: BoolArray,
@@ -365,158 +460,3 @@ def _unstick(
         if tree is not None:
             tree.drop(idx)
     return x, broken
-
-
-class _Tree:
-    """Spanning trees of the parts in place, one per row (mutable, local to ``rebuild``).
-
-    The fixed prefix is the root (parts in it have no entries); ``parent[r, k]`` is the
-    tail part k hangs on (``n``, a sink column, for the prefix or the root), ``children[r,
-    k]`` how many tail parts hang on k (column ``n`` counts nothing). A part is a leaf when
-    nothing hangs on it. ``active[r]`` is False once a row has left the connected rule
-    (then every part counts as a leaf).
-    """
-
-    def __init__(
-        self, prefix: BoolArray, parent: IntArray, children: IntArray, spans: BoolArray
-    ) -> None:
-        n = parent.shape[1]
-        self.prefix = prefix
-        self.parent = np.where(parent < 0, n, parent)
-        self.children = np.zeros((len(parent), n + 1), np.int64)
-        self.children[:, :n] = children
-        self.spans = spans  # (p,) the tree reached every loose part: the parts are connected
-        self.active = np.ones(len(parent), bool)
-
-    @classmethod
-    def grow(
-        cls,
-        contact: BoolArray,
-        placed: BoolArray,
-        loose: BoolArray,
-        key: IntArray,
-        late: BoolArray | None = None,
-        late_root: bool = False,
-        order: Tables | None = None,
-    ) -> _Tree:
-        """Grow a tree over the ``loose`` parts of each row from the ``placed`` parts.
-
-        Rows with nothing placed start from their lowest-key loose part (with
-        ``late_root``, not a ``late`` one where possible: the root goes out last). Then,
-        repeatedly, the lowest-key loose part that touches the tree
-        joins it (``late`` parts only when no other can, so they tend to be leaves); each
-        part hangs on its neighbour that joined first (the one through which it was first
-        reached). With ``order`` (the tables' precedence), a part joins only after the
-        loose parts that must come before it, so that it hangs below none of them (unless
-        nothing else can join). Loose parts the tree never reaches get a child count that
-        keeps them from ever being leaves.
-        """
-        p, n = loose.shape
-        rows = np.arange(p)
-        # column n is a sink for the rows that are done
-        wide = np.zeros((n + 1, n + 1), bool)
-        wide[:n, :n] = contact
-        rank = np.where(loose, key, 0).astype(np.int64)
-        if late is not None:
-            rank = rank + np.where(late, 2 * n + 2, 0)
-        priority = np.zeros((p, n + 1), np.int64)  # int64: numpy's fast argmax
-        priority[:, :n] = np.where(loose, 4 * n + 4 - rank, 0)  # higher joins first
-        outside = np.zeros((p, n + 1), bool)
-        outside[:, :n] = loose
-        seedless = np.asarray(~placed.any(axis=1) & loose.any(axis=1), dtype=bool)
-        seed_rank = rank if late_root else np.where(loose, key, np.iinfo(np.int64).max)
-        seed = np.where(seedless, np.where(loose, seed_rank, np.iinfo(np.int64).max).argmin(1), n)
-        outside[rows, seed] = False
-        joined = np.full((p, n + 1), _NEVER, np.int64)  # the step each part joined at
-        joined[:, :n][placed] = -1
-        joined[rows, seed] = 0
-        opened = np.zeros((p, n + 1), bool)
-        if placed.any():  # einsum's own loop: a BLAS call this small costs more to start
-            opened[:, :n] = np.einsum("pj,jk->pk", placed.astype(np.float32), contact) > 0
-        opened |= wide[seed]
-        opened &= outside
-        # the part through which each was first reached (n: the prefix, or not yet)
-        opener = np.full((p, n + 1), n, np.int64)
-        np.copyto(opener, seed[:, None], where=opened & seedless[:, None])
-        score = np.empty((p, n + 1), np.int64)
-        waiting = None
-        if order is not None and order.precedence.any():  # loose predecessors not yet in
-            waiting = np.zeros((p, n + 1), np.int64)
-            waiting[:, :n] = np.einsum(
-                "pa,ak->pk", (loose & ~inside_of(seed, p, n)), order.precedence
-            )
-            succ = np.zeros((n + 1, n + 1), np.int64)
-            succ[:n, :n] = order.precedence
-        for step in range(1, int(loose.sum(axis=1).max(initial=0)) + 1):
-            np.multiply(opened, priority, out=score)
-            if waiting is not None:
-                held = score * (waiting <= 0)
-                score = np.where(held.any(axis=1, keepdims=True), held, score)
-            k = score.argmax(axis=1)
-            reach = score[rows, k] > 0
-            if not reach.any():
-                break
-            k = np.where(reach, k, n)
-            joined[rows, k] = step
-            outside[rows, k] = False
-            opened[rows, k] = False
-            newly = wide[k] & outside & ~opened
-            np.copyto(opener, k[:, None], where=newly)
-            opened |= newly
-            if waiting is not None:
-                waiting -= succ[k]
-        at = joined[:, :n]
-        hook = opener[:, :n]
-        in_tail = loose & (at < _NEVER) & (hook < n)
-        parent = np.where(in_tail, hook, -1)
-        children = np.bincount((rows[:, None] * n + parent)[in_tail], minlength=p * n).reshape(p, n)
-        unreached = loose & (at == _NEVER)
-        children[unreached] = _NEVER_LEAF
-        return cls(placed, parent, children, np.asarray(~unreached.any(axis=1), dtype=bool))
-
-    def leaves(self, a: int) -> BoolArray:
-        """Return ``(a, n) bool`` for the first ``a`` rows: the parts nothing hangs on."""
-        return self.children[:a, :-1] <= 0
-
-    def remove(self, rows: IntArray, x: IntArray) -> None:
-        """Take leaf ``x[i]`` out of row ``rows[i]``'s tree."""
-        self.children[rows, self.parent[rows, x]] -= 1  # the sink column absorbs the roots
-
-    def regrow(
-        self,
-        tables: Tables,
-        loose: BoolArray,
-        key: IntArray,
-        late: BoolArray,
-        idx: IntArray,
-    ) -> None:
-        """Grow the trees of rows ``idx`` anew over their ``loose`` parts, ``late`` last.
-
-        The parts in place that are not loose (the fixed prefix) stay the root. Rows that
-        left the connected rule (``drop``) are not grown.
-        """
-        idx = idx[self.active[idx]]
-        if not len(idx):
-            return
-        fresh = _Tree.grow(
-            tables.contact, self.prefix[idx], loose[idx], key[idx], late[idx], True, tables
-        )
-        self.parent[idx] = fresh.parent
-        self.children[idx] = fresh.children
-        self.spans[idx] = fresh.spans
-
-    def drop(self, idx: IntArray) -> None:
-        """Rows ``idx`` leave the connected rule: every part counts as a leaf from now on."""
-        self.active[idx] = False
-        self.children[idx] = -_NEVER_LEAF
-
-
-def inside_of(seed: IntArray, p: int, n: int) -> BoolArray:
-    """``(p, n) bool``: the seed part of each row (``n``: none)."""
-    out = np.zeros((p, n + 1), bool)
-    out[np.arange(p), seed] = True
-    return out[:, :n]
-
-
-_NEVER = 1 << 40  # join step of a part the tree has not reached
-_NEVER_LEAF = 1 << 30  # child count of a part the tree cannot reach
