@@ -97,6 +97,16 @@ class _Fields:
         hit &= self.guards
         return hit[..., 0] != 0 if self.words == 1 else (hit != 0).any(axis=-1)
 
+    def zero_first(self, packed: npt.NDArray[np.uint64]) -> BoolArray:
+        """``(...)`` bool: some counter of ``(words, ...)`` packed words is zero."""
+        hit = packed[0] - self.ones[0]
+        hit &= self.guards[0]
+        for w in range(1, self.words):
+            word = packed[w] - self.ones[w]
+            word &= self.guards[w]
+            hit |= word
+        return hit != 0
+
 
 @dataclass(frozen=True, slots=True)
 class Tables:
@@ -144,7 +154,7 @@ class Tables:
         fields = _Fields.for_parts(2 * n)
         blocked = ~relations.free[np.arange(6) ^ 1]  # (6, k, x): x blocks k along d
         x, k = np.nonzero(blocked.any(axis=0).T)
-        packed = fields.pack(blocked[:, k, x].T.astype(np.int64))
+        packed = np.ascontiguousarray(fields.pack(blocked[:, k, x].T.astype(np.int64)).T)
         later = relations.precedence.T.astype(np.int64)
         late, early = np.nonzero(later)
         return cls(
@@ -170,8 +180,8 @@ class Lists:
         Part x's entries are ``start[x] .. start[x + 1] - 1``.
     part : (e,) int
         The listed parts.
-    value : (e, words) uint64
-        A packed value per entry (``words`` may be 0).
+    value : (words, e) uint64
+        A packed value per entry, word by word (``words`` may be 0).
     """
 
     start: IntArray
@@ -185,7 +195,7 @@ class Lists:
         """List ``k[e]`` under ``x[e]`` (``x`` sorted), with ``value[e]`` (None: none)."""
         start = np.zeros(n + 1, np.int64)
         np.cumsum(np.bincount(x, minlength=n), out=start[1:])
-        values = np.zeros((len(k), 0), np.uint64) if value is None else value
+        values = np.zeros((0, len(k)), np.uint64) if value is None else value
         return cls(start, np.asarray(k, np.int64), values)
 
     def gather(self, rows: IntArray, x: IntArray) -> tuple[IntArray, IntArray]:
@@ -361,28 +371,36 @@ def _take_apart(
         complete &= tree.spans
         tree.drop(np.flatnonzero(~tree.spans))
     # place[r, b]: the part of key n - b is a candidate (the latest in the sequence first);
-    # the per-part state is read through flat indices r * (n + 1) + k (one-axis gathers)
+    # the per-part state is read through flat indices r * (n + 1) + k (one-axis gathers),
+    # the counts word by word (words, p * (n + 1))
     place = np.zeros((p, n), bool)
     stride = n + 1
-    flat_count = count.reshape(p * stride, fields.words)
+    counts = np.ascontiguousarray(count.transpose(2, 0, 1)).reshape(fields.words, p * stride)
     flat_loose, flat_key = loose.reshape(-1), key.reshape(-1)
     flat_waiting = None if waiting is None else waiting.reshape(-1)
+    unblock = tables.blocking.value
+    words = list(counts)  # one row view per word
+
+    def free_at(at: IntArray) -> BoolArray:
+        ok = flat_loose[at] & fields.zero_first(counts[:, at])
+        return ok if flat_waiting is None else ok & (flat_waiting[at] == 0)
 
     def candidates(at: IntArray, counted: bool = False) -> None:
         """Mark the parts at flat indices ``at`` that are candidates (``counted``: free)."""
-        ok = flat_loose[at]
-        if not counted:
-            ok &= fields.zero(flat_count[at])
-        if flat_waiting is not None:
+        ok = flat_loose[at] if counted else free_at(at)
+        if counted and flat_waiting is not None:
             ok &= flat_waiting[at] == 0
         if tree is not None:
             ok &= tree.children.reshape(-1)[at] <= 0
         at = at[ok]
         place[at // stride, n - flat_key[at]] = True
 
+    def whole(idx: IntArray) -> IntArray:
+        return idx[:, None] * stride + np.arange(n)
+
     def recount(idx: IntArray) -> None:
         place[idx] = False
-        candidates((idx[:, None] * stride + np.arange(n)).ravel())
+        candidates(whole(idx).ravel())
 
     recount(rows)
     for i, a in enumerate(active):
@@ -393,9 +411,7 @@ def _take_apart(
             stuck = ~place[r, b]
             idx = np.flatnonzero(stuck)
             free = np.zeros((a, n), bool)
-            free[idx] = fields.zero(count[idx, :n]) & loose[idx, :n]
-            if waiting is not None:
-                free[idx] &= waiting[idx, :n] == 0
+            free[idx] = free_at(whole(idx))
             grow = regrows is None or regrows > 0
             x, broken = _unstick(tables, tree, loose[:a, :n], key[:a, :n], free, x, stuck, grow)
             complete[:a] &= ~broken
@@ -407,12 +423,15 @@ def _take_apart(
         place[r, n - key[r, x]] = False
         at = r * stride + x
         flat_loose[at] = False
-        flat_count[at] += retired
+        for w, word in enumerate(words):
+            word[at] += retired[w]
         owner, entry = tables.blocking.gather(r, x)
         at = owner * stride + tables.blocking.part[entry]
-        left = flat_count[at] - tables.blocking.value[entry]
-        flat_count[at] = left
-        candidates(at[fields.zero(left)], counted=True)  # a count reached zero: now free
+        left = np.empty((fields.words, len(at)), np.uint64)
+        for w, word in enumerate(words):
+            np.subtract(word[at], unblock[w][entry], out=left[w])
+            word[at] = left[w]
+        candidates(at[fields.zero_first(left)], counted=True)  # a count reached zero: free
         if flat_waiting is not None:
             owner, entry = tables.waiting.gather(r, x)
             at = owner * stride + tables.waiting.part[entry]
