@@ -274,8 +274,9 @@ def order_terms(
         part = o[at : at + rows]
         before = prefix_bits(part, words)
         hits = np.zeros((*part.shape, 6), np.uint64)
-        for w in range(words):  # a few words: one gather and AND each
-            g = table[w][part]
+        g = np.empty_like(hits)
+        for w in range(words):  # a few words: one gather and AND each (np.take: a fast copy)
+            np.take(table[w], part, axis=0, out=g)
             g &= before[:, :, w, None]
             hits |= g
         allowed[at : at + rows] = np.packbits(hits == 0, axis=2, bitorder="little")[:, :, 0]
