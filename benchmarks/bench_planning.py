@@ -21,9 +21,12 @@ Rows:
   neighbourhood) with its stage timings, and the GA's share of the exact front's hypervolume
   on 10-14 parts and the WRS belt drive, under both rules.
 - with ``--grid 100,300``: the full ``plan()`` with the defaults (10 runs x 100 generations,
-  population n) on generated peg grids (``asgen.synth.drive_units.build_peg_grid``, relations
-  computed once by this tree), CPU and wall seconds and peak memory, with holds and, with
-  ``--no-holds``, without them; only these rows run. ``--timeout`` bounds each plan.
+  population n; ``--runs``, ``--generations`` for fewer) on generated peg grids
+  (``asgen.synth.peg_grid.build_peg_grid``, relations computed once by this tree), in
+  ``--jobs`` processes (default: as ``asgen plan``, all cores where the GA is long enough),
+  CPU seconds of all processes, wall seconds, peak memory of this process and of all of them
+  (sampled every 0.2 s, psutil), with holds and, with ``--no-holds``, without them; only these
+  rows run. ``--timeout`` bounds each plan.
 """
 
 from __future__ import annotations
@@ -78,17 +81,49 @@ if task["kind"] == "ga":
         feasible.append(float(result.evaluation.feasible.mean()))
     out = {"seconds": seconds, "feasible": float(np.mean(feasible))}
 elif task["kind"] == "plan":
-    import resource
+    import resource, threading
     rel = product(task["model"])
-    options = PlanOptions(connected=task["connected"])
+    given = {"connected": task["connected"], **task.get("options", {})}
     if task.get("holds") is False:
-        options = PlanOptions(connected=task["connected"], holds=False)
+        given["holds"] = False
+    options = PlanOptions(**given)
+    jobs = task.get("jobs")
+    if jobs is None:
+        jobs = 1
+    elif jobs == 0:  # as the command line's default: all cores where the GA is long enough
+        from asgen.planning.runs import auto_jobs
+        jobs = auto_jobs(rel.n, options)
+    tree = {"rss": 0, "cpu": {}}  # the worker processes, sampled (they are not our children)
+    done = threading.Event()
+
+    def sample():
+        import psutil
+        me = psutil.Process()
+        while not done.wait(0.2):
+            rss = 0
+            for q in [me] + me.children(recursive=True):
+                try:
+                    rss += q.memory_info().rss
+                    if q.pid != me.pid:
+                        times = q.cpu_times()
+                        tree["cpu"][q.pid] = times.user + times.system
+                except psutil.Error:
+                    pass
+            tree["rss"] = max(tree["rss"], rss)
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
     t, wall = time.process_time(), time.perf_counter()
-    front = plan(rel, options)
+    front = plan(rel, options, jobs=jobs)
+    seconds, wall = time.process_time() - t, time.perf_counter() - wall
+    done.set()
+    sampler.join()
     out = {
-        "seconds": time.process_time() - t,
-        "wall": time.perf_counter() - wall,
+        "seconds": seconds + sum(tree["cpu"].values()),
+        "wall": wall,
+        "jobs": jobs,
         "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "tree_mb": tree["rss"] / 2**20,
         "best": list(front.best_plan.fitness),
         "plans": len(front.plans),
         "timings": dict(front.timings),
@@ -216,19 +251,23 @@ def grid_rows(
     holds: bool,
     timeout: float | None,
     folder: Path,
+    jobs: int,
+    shape: dict[str, int],
 ) -> None:
     """Plan generated peg grids with the defaults at every source, one after the other."""
     from asgen.relations import RelationOptions
     from asgen.relations.cache import cached_relations
     from asgen.relations.io import write_relations
-    from asgen.synth.drive_units import build_peg_grid
+    from asgen.synth.peg_grid import build_peg_grid
 
-    print(f"plan() of peg grids, defaults (10 x 100, population n), holds {holds}:")
-    print("CPU s, wall s, peak MB, best plan")
+    plan_shape = f"{shape.get('runs', 10)} x {shape.get('generations', 100)}"
+    print(f"plan() of peg grids, {plan_shape}, population n, holds {holds}, jobs {jobs or 'auto'}:")
+    print("CPU s (all processes), wall s, peak MB (this process; all processes, sampled), best")
     for n in (int(size) for size in sizes.split(",")):
         rel, _, _ = cached_relations(build_peg_grid(n), RelationOptions(), None)
         path = write_relations(rel, folder / f"grid{n}.json")
         task = {"kind": "plan", "model": str(path), "connected": True, "holds": holds}
+        task |= {"jobs": jobs, "options": shape}
         for label, src, extra in sources:
             r = run(task, src, extra, timeout)
             if "error" in r:
@@ -237,7 +276,8 @@ def grid_rows(
             stages = ", ".join(f"{k} {v:.1f}" for k, v in r["timings"].items())
             print(
                 f"  {n:>5} parts {label:>10}: {r['seconds']:.1f} s CPU, {r['wall']:.1f} s wall,"
-                f" {r['peak_mb']:.0f} MB, best {tuple(r['best'])}; {stages}",
+                f" {r['peak_mb']:.0f} MB; {r['tree_mb']:.0f} MB, {r['jobs']} jobs,"
+                f" best {tuple(r['best'])}; {stages}",
                 flush=True,
             )
 
@@ -250,6 +290,11 @@ def main() -> None:
     parser.add_argument("--grid", help="peg-grid sizes to plan, comma separated (only these)")
     parser.add_argument("--no-holds", action="store_true", help="grid plans without holds")
     parser.add_argument("--timeout", type=float, default=None, help="seconds per grid plan")
+    parser.add_argument(
+        "--jobs", type=int, default=0, help="grid plans' processes (0: as asgen plan's default)"
+    )
+    parser.add_argument("--runs", type=int, help="grid plans' runs (default: the plan's, 10)")
+    parser.add_argument("--generations", type=int, help="grid plans' generations (default 100)")
     args = parser.parse_args()
     repeats = 1 if args.quick else 2
     with tempfile.TemporaryDirectory() as tmp:
@@ -259,7 +304,11 @@ def main() -> None:
             sources.insert(0, (args.baseline, base, bolted_shim(Path(tmp))))
         labels = [label for label, _, _ in sources]
         if args.grid:
-            grid_rows(args.grid, sources, not args.no_holds, args.timeout, Path(tmp))
+            shape = {"runs": args.runs, "generations": args.generations}
+            shape = {k: v for k, v in shape.items() if v is not None}
+            grid_rows(
+                args.grid, sources, not args.no_holds, args.timeout, Path(tmp), args.jobs, shape
+            )
             return
 
         print("GA, population n: CPU seconds per run (min over runs and repeats), feasible share")
