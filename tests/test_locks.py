@@ -21,7 +21,7 @@ from asgen.relations import compute_relations
 from asgen.relations.values import Relations
 from asgen.synth.relations import lock_parts, random_relations
 from asgen.synth.rigid import caged_block, stacked_boxes
-from helpers import block, random_free
+from helpers import block, random_free, stack_relations
 
 
 def relations(free, C=None):
@@ -333,3 +333,13 @@ def test_stuck_subassembly_against_brute_force():
         if found == 12:
             break
     assert found == 12
+
+
+@pytest.mark.parametrize("connected", [False, True])
+def test_sequence_search_is_not_bounded_by_the_recursion_limit(connected):
+    """A tower of 1,050 blocks is 1,050 removals deep (the search once recursed once per
+    removal and ended in a RecursionError past 1,000 parts): bottom to top, every step -z."""
+    found = find_sequence(stack_relations(1050), connected)
+    assert found is not None
+    order, dirs = found
+    assert order.tolist() == list(range(1050)) and (dirs == 5).all()

@@ -25,11 +25,14 @@ bounded fallback; the callers retry, and ``locks.find_sequence`` searches exhaus
 All ``p`` rows are taken apart together, a loop over the steps of the longest window (rows
 sorted by window length, so a step touches only the rows still working). The work follows the
 contacts: each part keeps, per direction, a count of the parts in place that block it (packed
-into bit fields of one ``uint64`` per part, ``_Fields``), and each row a set of its
-candidates (free, waiting on no later part, a leaf) by position in the given sequence. Taking
-part x out updates only the parts x blocks (``Tables.blocking``), those that must come before
-it (``Tables.waiting``) and its parent in the tree; the candidate latest in the sequence is
-the first set position. A step costs the parts x touches so, not ``n`` (once ``p · n²``).
+into bit fields of one or two ``uint64`` words per part, ``_Fields``), and each row the set of
+its candidates (free, waiting on no later part, a leaf) by position in the given sequence.
+Taking part x out updates only the parts x blocks (``Tables.blocking``), those that must come
+before it (``Tables.waiting``) and its parent in the tree, and re-tests only those of them
+whose count reached zero; the candidate latest in the sequence is the first set position. A
+step so costs what x blocks (84 parts on average on the 1,000-part peg grid), not a test of
+every part (``p · n²`` in all, as before; ``tests/helpers.dense_take_apart`` keeps that way
+as the reference).
 
 References
 ----------
@@ -192,7 +195,7 @@ class Lists:
     def of(
         cls, n: int, x: IntArray, k: IntArray, value: npt.NDArray[np.uint64] | None = None
     ) -> Lists:
-        """List ``k[e]`` under ``x[e]`` (``x`` sorted), with ``value[e]`` (None: none)."""
+        """List ``k[e]`` under ``x[e]`` (``x`` sorted), with ``value[:, e]`` (None: none)."""
         start = np.zeros(n + 1, np.int64)
         np.cumsum(np.bincount(x, minlength=n), out=start[1:])
         values = np.zeros((0, len(k)), np.uint64) if value is None else value

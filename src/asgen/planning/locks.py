@@ -33,6 +33,7 @@ from __future__ import annotations
 import functools
 import itertools
 import operator
+from collections.abc import Iterator
 
 import numpy as np
 import numpy.typing as npt
@@ -198,7 +199,25 @@ def find_sequence(
             reached |= frontier
         return reached == mask
 
-    def take_apart(mask: int) -> bool:
+    def options(mask: int) -> Iterator[tuple[int, int, int]]:
+        """Yield the removals from ``mask`` worth trying, in order: (part, direction, rest)."""
+        members = _bits(mask)
+        tried: set[int] = set()
+        for d, k in ((d, k) for d in _REMOVAL_ORDER for k in members):
+            rest = mask & ~(1 << k)
+            if k in tried or blockers[k][d] & rest:
+                continue
+            tried.add(k)
+            if connected and not stays_connected(rest):
+                continue
+            yield k, d, rest
+            if not connected:  # monotone: any removable part is as good as another
+                return
+
+    stack: list[tuple[int, Iterator[tuple[int, int, int]]]] = []
+
+    def settle(mask: int) -> bool | None:
+        """Return True or False where ``mask`` is decided at once, else None (searched)."""
         if mask.bit_count() <= 1:
             if mask:
                 removed.append((_bits(mask)[0], _exit_direction(blockers, _bits(mask)[0], 0)))
@@ -210,22 +229,32 @@ def find_sequence(
                 f"connected sequence search gave up after {_SEARCH_NODES} "
                 "sub-assemblies; try connected=False"
             )
-        members = _bits(mask)
-        tried: set[int] = set()
-        for d, k in ((d, k) for d in _REMOVAL_ORDER for k in members):
-            rest = mask & ~(1 << k)
-            if k in tried or blockers[k][d] & rest:
+        stack.append((mask, options(mask)))
+        return None
+
+    def take_apart(whole: int) -> bool:
+        """Search depth first with a stack of its own; ``removed`` holds the path.
+
+        A product of 1,000 parts is 1,000 removals deep, past Python's recursion limit.
+        """
+        if (decided := settle(whole)) is not None:
+            return decided
+        while stack:
+            mask, untried = stack[-1]
+            step = next(untried, None)
+            if step is None:  # every removal from mask failed
+                dead.add(mask)
+                stack.pop()
+                if stack:
+                    removed.pop()  # the removal that led to mask
                 continue
-            tried.add(k)
-            if connected and not stays_connected(rest):
-                continue
+            k, d, rest = step
             removed.append((k, d))
-            if take_apart(rest):
+            decided = settle(rest)
+            if decided:
                 return True
-            removed.pop()
-            if not connected:  # monotone: any removable part is as good as another
-                break
-        dead.add(mask)
+            if decided is False:
+                removed.pop()
         return False
 
     everything = (1 << n) - 1
