@@ -60,3 +60,47 @@ def test_stability_is_a_function_of_the_placed_set(checker) -> None:
         shuffled = order.copy()
         shuffled[: step + 1] = rng.permutation(order[: step + 1])
         assert checker.holds(shuffled[None]).stable[0, step] == stable[step]
+
+
+def test_a_part_with_more_neighbours_than_a_mask_holds() -> None:
+    """A plate on the table, 70 blocks on it and a plate on them (70 neighbours each: past
+    the 62 bits of an integer mask): the top plate stands once blocks under both of its
+    ends are placed. Counted part by part, still exact."""
+    from asgen.planning.support import SupportChecker
+    from asgen.relations.support import ContactSummary, SupportGeometry
+
+    cubes = 70
+    square = np.array([[0.0, 0, 0], [10, 0, 0], [10, 100, 0], [0, 100, 0]])  # 10 x 100
+    up = np.tile([0.0, 0, 1], (4, 1))
+    plate = square * [cubes, 1, 1]
+    lows = [[10.0 * k, 0.0, 10.0] for k in range(cubes)]
+    size = np.array([10.0, 100, 10])
+    top = cubes + 1
+    geometry = SupportGeometry(
+        mass=[float(cubes)] + [1.0] * cubes + [float(cubes)],
+        centre=[[5.0 * cubes, 50, 5]]
+        + [np.add(low, size / 2).tolist() for low in lows]
+        + [[5.0 * cubes, 50, 25]],
+        bounds=[[[0, 0, 0], [10 * cubes, 100, 10]]]
+        + [[low, np.add(low, size)] for low in lows]
+        + [[[0, 0, 20], [10 * cubes, 100, 30]]],
+        mass_source=("solid",) * (cubes + 2),
+        table_height=0.0,
+        table_parts=[0],
+        table_contacts=(ContactSummary(plate, -up, -up),),
+        pairs=[[0, k + 1] for k in range(cubes)] + [[k + 1, top] for k in range(cubes)],
+        contacts=tuple(ContactSummary(square + low, up, up) for low in lows)
+        + tuple(ContactSummary(square + np.add(low, [0, 0, 10]), up, up) for low in lows),
+    )
+    checker = SupportChecker.of(geometry)
+    assert len(checker.neighbours(0)) == len(checker.neighbours(top)) == cubes > 62
+    n = checker.n
+    rng = np.random.default_rng(11)
+    i, j = np.nonzero(~np.eye(n, dtype=bool))
+    ends = np.array([0, 1, cubes, top, *range(2, cubes)])  # the top on its two end blocks
+    for order in (np.arange(n), rng.permutation(n), ends):
+        pairs = zip(i.tolist(), j.tolist(), strict=True)
+        moved = np.array([_moved(order, a, b) for a, b in pairs])
+        expected = checker.holds(moved).holds
+        assert np.array_equal(move_holds(checker, order, i, j), expected)
+        assert len(np.unique(expected)) > 1

@@ -67,10 +67,6 @@ def move_holds(
     o = np.asarray(order, np.int64)
     n = len(o)
     i_, j_ = np.asarray(i, np.int64).reshape(-1), np.asarray(j, np.int64).reshape(-1)
-    if checker.table.degree.max(initial=0) > MASK_BITS:  # masks too long: move by move
-        pairs = zip(i_.tolist(), j_.tolist(), strict=True)
-        orders = [np.insert(np.delete(o, a), b, o[a]) for a, b in pairs]
-        return checker.holds(np.reshape(orders, (-1, n))).holds.astype(np.int64)
     plan = checker.holds(o[None])
     supported, stable = plan.supported[0], plan.stable[0]
     held = (~supported | ~stable).astype(np.int64)
@@ -154,7 +150,13 @@ def _toggled_support(
     keys = flat.keys(placed[None, :])[0]  # (n,) each part's mask in the plan
     out = np.broadcast_to(supported[None, :], (n, n)).copy()
     toggled = keys[flat.part] ^ np.left_shift(1, np.minimum(flat.bit, MASK_BITS))
-    flags = checker.supported_masks(flat.part, toggled)
+    wide = flat.degree[flat.part] > MASK_BITS  # masks too long for int64: part by part
+    flags = np.zeros(len(flat.part), bool)
+    flags[~wide] = checker.supported_masks(flat.part[~wide], toggled[~wide])
+    for m in np.unique(flat.part[wide]).tolist():
+        before = set(o[: position[m]].tolist())
+        for c in np.flatnonzero(flat.part == m).tolist():
+            flags[c] = checker.supported(m, before ^ {int(flat.neighbour[c])})
     out[position[flat.neighbour], position[flat.part]] = flags
     return out
 
@@ -172,5 +174,18 @@ def _own_support(checker: SupportChecker, o: npt.NDArray[np.int64]) -> npt.NDArr
         np.left_shift(1, np.minimum(flat.bit, MASK_BITS)),
     )
     masks = np.cumsum(adds, axis=1)
-    parts = np.broadcast_to(o[:, None], (n, n + 1))
-    return checker.supported_masks(parts.reshape(-1), masks.reshape(-1)).reshape(n, n + 1)
+    out = np.zeros((n, n + 1), bool)
+    fit = flat.degree[o] <= MASK_BITS
+    parts = np.broadcast_to(o[fit, None], (int(fit.sum()), n + 1))
+    out[fit] = checker.supported_masks(parts.reshape(-1), masks[fit].reshape(-1)).reshape(-1, n + 1)
+    for i in np.flatnonzero(flat.degree[o] > MASK_BITS).tolist():  # too long for int64
+        k = int(o[i])
+        joins = np.sort(position[checker.neighbours(k)])  # where each neighbour is placed
+        placed: set[int] = set()
+        q = 0
+        for at in [*joins.tolist(), n]:  # the mask is the same until the next neighbour
+            out[i, q : at + 1] = checker.supported(k, placed)
+            if at < n:
+                placed.add(int(o[at]))
+            q = at + 1
+    return out

@@ -139,7 +139,7 @@ class PartBalance:
 
         self.solves += 1
         owner = self._columns
-        placed = (owner < 0) | ((local >> np.maximum(owner, 0)) & 1 == 1)
+        placed = _placed(owner, local)
         blocks = self._blocks
         if blocks is None or not placed.any() or blocks[0, 2, placed].max() <= _LIFT:
             self._fail(local, None)  # nothing placed can push it up
@@ -161,7 +161,7 @@ class PartBalance:
 
     def _by_linear_programme(self, local: int) -> bool:
         c = self.contacts
-        keep = (c.owner < 0) | ((local >> np.maximum(c.owner, 0)) & 1 == 1)
+        keep = _placed(c.owner, local)
         load = least_force_balance(
             c.points[keep], c.normals[keep], c.centre, c.size,
             self.friction, self.margin, self.cone_edges,
@@ -197,6 +197,12 @@ class PartBalance:
         mask = local | (_mask(owner[neighbour]) & ~_mask(owner[neighbour & ~against]))
         self._failing[:] = [f for f in self._failing if f & ~mask != 0]
         self._failing.append(mask)
+
+
+def _placed(owner: npt.NDArray[np.int64], local: int) -> npt.NDArray[np.bool_]:
+    """Per column: its body is the table (-1) or a neighbour placed in mask ``local``."""
+    bits = [(local >> b) & 1 == 1 for b in range(int(owner.max(initial=-1)) + 1)]
+    return (owner < 0) | np.array([False, *bits])[owner + 1]
 
 
 def _mask(bits: npt.NDArray[np.int64]) -> int:
