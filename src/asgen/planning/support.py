@@ -353,11 +353,11 @@ class SupportChecker:
         small = flat.small[k]
         if small.any():
             out[small] = self._table_flags(flat.offset[k[small]] + local[small]) == 1
-        if (~small).any():
-            pairs = np.stack([k[~small], local[~small]], axis=1)
-            unique, inverse = np.unique(pairs, axis=0, return_inverse=True)
-            flags = np.array([self._supported(int(a), int(b)) for a, b in unique.tolist()], bool)
-            out[~small] = flags[inverse.reshape(-1)]
+        for part in np.unique(k[~small]).tolist():  # the few parts with many neighbours
+            rows = np.flatnonzero(k == part)
+            masks_of, inverse = np.unique(local[rows], return_inverse=True)
+            flags = np.array([self._supported(part, m) for m in masks_of.tolist()], bool)
+            out[rows] = flags[inverse.reshape(-1)]
         return out
 
     def _supported_rows(self, bits: npt.NDArray[np.bool_]) -> npt.NDArray[np.bool_]:
@@ -365,16 +365,14 @@ class SupportChecker:
         flat = self._flat
         out = np.zeros((len(bits), self.n), bool)
         keys = flat.keys(bits)
-        small = np.flatnonzero(flat.small)
-        if len(small):
-            out[:, small] = self._table_flags(flat.offset[small][None, :] + keys[:, small]) == 1
-        for k in np.flatnonzero(~flat.small).tolist():
-            if flat.degree[k] <= MASK_BITS:
-                rows, inverse = np.unique(keys[:, k], return_inverse=True)
-                locals_ = rows.tolist()
-            else:
-                rows, inverse = np.unique(bits[:, flat.part == k], axis=0, return_inverse=True)
-                locals_ = [sum(1 << b for b, on in enumerate(row) if on) for row in rows.tolist()]
+        keyed = np.flatnonzero(flat.degree <= MASK_BITS)
+        if len(keyed):
+            parts = np.broadcast_to(keyed, (len(bits), len(keyed)))
+            flags = self.supported_masks(parts.reshape(-1), keys[:, keyed].reshape(-1))
+            out[:, keyed] = flags.reshape(len(bits), len(keyed))
+        for k in np.flatnonzero(flat.degree > MASK_BITS).tolist():  # masks past int64
+            rows, inverse = np.unique(bits[:, flat.part == k], axis=0, return_inverse=True)
+            locals_ = [sum(1 << b for b, on in enumerate(row) if on) for row in rows.tolist()]
             flags = np.array([self._supported(k, local) for local in locals_], bool)
             out[:, k] = flags[inverse.reshape(-1)]
         return out
