@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from asgen.planning import local_search
 from asgen.planning.fitness import evaluate
 from asgen.planning.local_search import improve
 from asgen.planning.neighbourhood import check_neighbourhood, move_gathers, score_moves
@@ -119,3 +120,73 @@ def test_improve_keeps_a_non_dominated_feasible_front():
     # every given point is weakly dominated by the improved front
     assert all(((out.points >= g).all(axis=1)).any() for g in given)
     assert out.found.any() and out.scored >= len(out.points)
+
+
+def improving_start(n: int, seed: int):
+    """A random product of ``n`` parts and a feasible start plan, far from a local optimum."""
+    rel = random_relations(n, np.random.default_rng(seed), insertion_rate=0.5)
+    orders, dirs = initial_population(rel, 4, np.random.default_rng(seed))
+    ok = evaluate(rel, orders, dirs).feasible
+    return rel, orders[ok][:1], dirs[ok][:1]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_compound_move_is_several_moves_that_together_dominate_the_plan(seed):
+    """``_compound`` makes two or more of the plan's dominating moves: its result is a
+    feasible plan whose exact evaluation dominates the plan, and no single move gives it."""
+    rel, orders, dirs = improving_start(60 + 10 * seed, seed)
+    order, direction = orders[0], dirs[0]
+    n = rel.n
+    own = evaluate(rel, order, direction).points[0]
+    scores = score_moves(rel, order, direction)
+    kinds, firsts, seconds, points = [], [], [], []
+    for kind, (feasible, pts) in enumerate(
+        [
+            (scores.feasible, scores.points),
+            (scores.redirected_feasible, scores.redirected),
+            (scores.turn_feasible, scores.turn_points),
+        ]
+    ):
+        a, b = np.nonzero(feasible & (pts >= own).all(-1) & (pts > own).any(-1))
+        kinds += [kind] * len(a)
+        firsts += a.tolist()
+        seconds += b.tolist()
+        points += pts[a, b].tolist()
+    moves = np.array([kinds, firsts, seconds]).T.reshape(-1, 3)
+    assert len(moves) >= 2  # the random start has many improving moves
+    made = local_search._compound(
+        rel, order, direction, scores, moves, np.array(points), own, True, None
+    )
+    assert made is not None
+    new_order, new_dirs = made
+    assert sorted(new_order.tolist()) == list(range(n))
+    ev = evaluate(rel, new_order, new_dirs)
+    assert ev.feasible[0]
+    point = ev.points[0]
+    assert (point >= own).all() and (point > own).any()
+    # not one move away: differs from the plan in more than one part's place or direction
+    singles = {
+        local_search._key(*local_search._apply(order, direction, tuple(m), scores))
+        for m in moves.tolist()
+    }
+    assert local_search._key(new_order, new_dirs) not in singles
+
+
+def test_compound_moves_reach_a_local_optimum_in_fewer_rounds(monkeypatch):
+    """With compound moves the search scores fewer neighbourhoods on a 150-part product
+    than with one move per round, and both end where no neighbour joins the front."""
+    rel, orders, dirs = improving_start(150, 3)
+    compound = improve(rel, orders, dirs)
+    monkeypatch.setattr(local_search, "COMPOUND_MOVES", 1)
+    single = improve(rel, orders, dirs)
+    assert compound.rounds < single.rounds / 2, (compound.rounds, single.rounds)
+    for out in (compound, single):
+        for order, direction, point in zip(out.orders, out.dirs, out.points, strict=True):
+            scores = score_moves(rel, order, direction)
+            for feasible, pts in (
+                (scores.feasible, scores.points),
+                (scores.redirected_feasible, scores.redirected),
+                (scores.turn_feasible, scores.turn_points),
+            ):
+                beats = (pts >= point).all(-1) & (pts > point).any(-1)
+                assert not (feasible & beats).any()

@@ -13,6 +13,7 @@ from asgen.relations import Relations, compute_relations
 from asgen.relations.io import (
     read_relations,
     relations_from_dict,
+    relations_from_json,
     relations_to_dict,
     relations_to_json,
     write_relations,
@@ -130,6 +131,12 @@ def damaged(rel: Relations, change: str) -> dict:
     elif change == "C out of range":
         data["C"][0][1] = data["C"][1][0] = 13
         data["contacts"][0].pop("C")
+    elif change == "C not an integer":
+        data["C"][n - 1][0] = True
+    elif change == "C row short":
+        data["C"][1] = data["C"][1][:-1]
+    elif change == "row not a string":
+        data["cfree"][next(iter(data["cfree"]))][n - 1] = 7
     elif change == "unknown insertion part":
         data["insertions"].append({"part": "nobody", "into": rel.names[0], "axis": "z"})
     elif change == "bad axis":
@@ -174,7 +181,10 @@ def damaged(rel: Relations, change: str) -> dict:
         ("short row", 'free["+x"][0]: expected a string'),
         ("bad character", "contact[0]: expected a string"),
         ("asymmetric free", "free[+x"),
-        ("C out of range", "0..12"),
+        ("C out of range", "C[0][1]: 13 is outside 0..12"),
+        ("C not an integer", "C[1][0]: expected an integer, got true or false"),
+        ("C row short", "C[1]: expected 2 integers, got 1"),
+        ("row not a string", "[1]: expected a string, got an integer"),
         ("unknown insertion part", "nobody"),
         ("bad axis", "axis"),
         ("bad up", "up"),
@@ -197,6 +207,20 @@ def test_damaged_files_are_rejected_naming_what_is_wrong(change: str, words: str
     with pytest.raises(RelationsError) as error:
         relations_from_dict(damaged(rel, change))
     assert words in str(error.value)
+
+
+@pytest.mark.parametrize("digits", [25, 5000])
+def test_long_integers_are_refused_naming_their_field(digits: int) -> None:
+    """An integer past 64 bits is named by its field, also past Python's own digit limit."""
+    data = relations_to_dict(compute_relations(pin_in_plate()))
+    data["C"][1][0] = 123456789  # a placeholder no other field holds
+    text = json.dumps(data)
+    assert text.count("123456789") == 1
+    text = text.replace("123456789", "9" * digits)
+    with pytest.raises(
+        RelationsError, match=rf"x\.json: C\[1\]\[0\]: an integer of {digits} digits"
+    ):
+        relations_from_json(text, "x.json")
 
 
 def test_unreadable_files_name_the_file(tmp_path: Path) -> None:

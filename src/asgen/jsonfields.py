@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections.abc import Iterator
 from typing import Any, NoReturn
 
 from asgen.errors import AsgenError
@@ -46,6 +47,10 @@ class _Refused:
 
     def __init__(self, what: str) -> None:
         self.what = what
+
+
+_BIG = 10**MAX_INT_DIGITS
+"""The smallest magnitude with more than ``MAX_INT_DIGITS`` digits."""
 
 
 def _parse_int(text: str) -> int | _Refused:
@@ -74,19 +79,53 @@ def join(where: str, key: str | int) -> str:
     return f"{where}.{key}" if where else key
 
 
+def _refusal(value: Any) -> str | None:
+    """What is wrong with a scalar asgen does not read or write, or None."""
+    if isinstance(value, _Refused):
+        return value.what
+    if isinstance(value, float) and not math.isfinite(value):
+        return f"{value!r} is not a finite number"
+    if isinstance(value, int) and not isinstance(value, bool) and not -_BIG < value < _BIG:
+        return f"an integer of {len(str(abs(value)))} digits is too large"
+    return None
+
+
+def _children(value: dict[Any, Any] | list[Any]) -> Iterator[tuple[str | int, Any]]:
+    if isinstance(value, dict):
+        return ((str(k), v) for k, v in value.items())
+    return enumerate(value)
+
+
 def _first_bad(data: Any) -> tuple[str, str] | None:
-    """Return ``(path, what)`` of the first refused or non-finite value, without recursion."""
-    stack: list[tuple[str, Any]] = [("", data)]
+    """Return ``(path, what)`` of the first refused value in document order, or None.
+
+    Depth first without recursion; a path is built only for a container entered or the value
+    refused, so the common scalars (finite numbers, small integers, strings) cost a type test.
+    """
+    what = _refusal(data)
+    if what is not None:
+        return "", what
+    if not isinstance(data, dict | list):
+        return None
+    stack = [("", _children(data))]
     while stack:
-        where, value = stack.pop()
-        if isinstance(value, _Refused):
-            return where, value.what
-        if isinstance(value, float) and not math.isfinite(value):
-            return where, f"{value!r} is not a finite number"
-        if isinstance(value, dict):
-            stack.extend((join(where, str(k)), v) for k, v in reversed(value.items()))
-        elif isinstance(value, list):
-            stack.extend((join(where, k), v) for k, v in reversed(list(enumerate(value))))
+        where, children = stack[-1]
+        for key, value in children:
+            kind = type(value)
+            if kind is str or value is None or kind is bool:
+                continue
+            if kind is int and -_BIG < value < _BIG:
+                continue
+            if kind is float and math.isfinite(value):
+                continue
+            what = _refusal(value)
+            if what is not None:
+                return join(where, key), what
+            if isinstance(value, dict | list):
+                stack.append((join(where, key), _children(value)))
+                break
+        else:
+            stack.pop()
     return None
 
 
@@ -115,7 +154,7 @@ def load_json(text: str | bytes, error: type[AsgenError], source: str) -> Any:
             raise error(f"{source}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     text = text.removeprefix("\ufeff")
     try:
-        data = json.loads(text, parse_int=_parse_int, parse_constant=_parse_constant)
+        data = _loads(text)
     except json.JSONDecodeError as exc:
         raise error(f"{source}: not JSON ({exc.msg} at line {exc.lineno})") from None
     except RecursionError:
@@ -125,6 +164,21 @@ def load_json(text: str | bytes, error: type[AsgenError], source: str) -> Any:
         where, what = bad
         raise error(f"{source}: {where or 'top level'}: {what}")
     return data
+
+
+def _loads(text: str) -> Any:
+    """``json.loads`` with NaN and Infinity refused and no integer beyond Python's limit.
+
+    Integers are parsed by ``json``'s own C code (``_first_bad`` then refuses the long ones);
+    only a text with an integer past Python's digit limit for ``int`` (4300 digits, a
+    ``ValueError``) is parsed again with every integer checked before conversion.
+    """
+    try:
+        return json.loads(text, parse_constant=_parse_constant)
+    except json.JSONDecodeError:
+        raise
+    except ValueError:
+        return json.loads(text, parse_int=_parse_int, parse_constant=_parse_constant)
 
 
 def dumps_json(data: Any, error: type[AsgenError], what: str, **options: Any) -> str:

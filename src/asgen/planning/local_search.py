@@ -27,12 +27,16 @@ import numpy.typing as npt
 from asgen.errors import PlanError
 from asgen.planning.fitness import evaluate, fewest_changes
 from asgen.planning.holds import with_holds
-from asgen.planning.moves import move_gathers, score_moves
+from asgen.planning.moves import MoveScores, move_gathers, score_moves
 from asgen.planning.nsga import nondominated
 from asgen.planning.support import SupportChecker
 from asgen.relations.values import Relations
 
 IntArray = npt.NDArray[np.int64]
+
+COMPOUND_MOVES = 64
+"""Most moves made one after another by ``_compound``: its batch of evaluations then costs
+about as much as one pass over the ``(n, n, 6)`` arrays of ``score_moves``."""
 
 MAX_ROUNDS = 100_000
 """A bound the search never reaches in practice (each round enlarges the dominated area)."""
@@ -141,7 +145,13 @@ def improve(
             checked.add(k)
             front_points = np.array([pool_points[f] for f in front])
             for order, direction in _joining_neighbours(
-                relations, pool_orders[k], pool_dirs[k], front_points, connected, checker
+                relations,
+                pool_orders[k],
+                pool_dirs[k],
+                front_points,
+                connected,
+                checker,
+                pool_points[k],
             ):
                 if best_directions:
                     direction = fewest_changes(relations, order[None], direction[None])[0]
@@ -181,15 +191,17 @@ def _joining_neighbours(
     front: npt.NDArray[np.float64],
     connected: bool,
     checker: SupportChecker | None = None,
+    own: npt.NDArray[np.float64] | None = None,
 ) -> list[tuple[IntArray, IntArray]]:
     """Return the neighbours of a feasible plan that would join the front, one per point.
 
     A neighbour joins when no point of ``front (f, k)`` is at least as good in every
     objective (so every neighbour that dominates the plan joins). Kinds: 0 a move keeping
     directions, 1 a move with the moved part's best direction, 2 a direction change
-    (``a`` the step, ``b`` the direction).
+    (``a`` the step, ``b`` the direction). With the plan's own point ``own``, the moves
+    that dominate it are also tried together (``_compound``), and the first combination
+    that dominates the plan comes last.
     """
-    n = relations.n
     scores = score_moves(relations, order, dirs, connected, checker)
     sources = (
         (scores.feasible, scores.points),
@@ -214,17 +226,102 @@ def _joining_neighbours(
     best = nondominated(pts)  # the non-dominated among them
     _, unique = np.unique(pts[best], axis=0, return_index=True)  # one neighbour per point
     chosen = best[np.sort(unique)]
-    out = []
-    for c in chosen.tolist():
-        a, b = int(first[c]), int(second[c])
-        if kind_of[c] == 2:
-            turned = dirs.copy()
-            turned[a] = b
-            out.append((order.copy(), turned))
-            continue
-        gather = move_gathers([a], [b], n)[0]
-        moved = dirs[gather].copy()
-        if kind_of[c] == 1:
-            moved[b] = scores.best_direction[a, b]
-        out.append((order[gather], moved))
+    out = [
+        _apply(order, dirs, (int(kind_of[c]), int(first[c]), int(second[c])), scores)
+        for c in chosen.tolist()
+    ]
+    if own is not None:
+        better = np.all(pts >= own, axis=1) & np.any(pts > own, axis=1)
+        moves = np.stack([kind_of, first, second], axis=1)[better]
+        combined = _compound(
+            relations, order, dirs, scores, moves, pts[better], own, connected, checker
+        )
+        if combined is not None:
+            out.append(combined)
     return out
+
+
+def _apply(
+    order: IntArray, dirs: IntArray, move: tuple[int, int, int], scores: MoveScores
+) -> tuple[IntArray, IntArray]:
+    """Return the plan with one scored move (kind, a, b) applied."""
+    kind, a, b = move
+    if kind == 2:
+        turned = dirs.copy()
+        turned[a] = b
+        return order.copy(), turned
+    gather = move_gathers([a], [b], len(order))[0]
+    moved = dirs[gather].copy()
+    if kind == 1:
+        moved[b] = scores.best_direction[a, b]
+    return order[gather], moved
+
+
+def _compound(
+    relations: Relations,
+    order: IntArray,
+    dirs: IntArray,
+    scores: MoveScores,
+    moves: IntArray,
+    points: npt.NDArray[np.float64],
+    own: npt.NDArray[np.float64],
+    connected: bool,
+    checker: SupportChecker | None,
+) -> tuple[IntArray, IntArray] | None:
+    """Return the plan with several of its dominating moves made one after another, or None.
+
+    ``moves (m, 3)`` (kind, a, b), each dominating the plan, with their ``points``: the best
+    move of each part (Fitness 1, then 2, then holds, then the shortest span; ties in move
+    order), the best ``COMPOUND_MOVES`` parts first, are made in turn, each on the plan the
+    previous ones left: the part goes just after (moving later) or before (earlier) the part
+    it was scored against, with the direction it was scored with, and a direction change
+    turns the same part. Every prefix of two or more moves is evaluated exactly (one batch);
+    the best that dominates the plan (lexicographically, then the most moves) is returned.
+    Far from a local optimum, a large plan has many improving moves of different parts; the
+    search would otherwise score the whole neighbourhood again after each one.
+    """
+    span = np.where(moves[:, 0] == 2, 0, np.abs(moves[:, 1] - moves[:, 2]))
+    ranked = moves[np.lexsort((moves[:, 2], moves[:, 1], moves[:, 0], span, *(-points.T[::-1])))]
+    _, first = np.unique(order[ranked[:, 1]], return_index=True)  # the part's best move
+    ranked = ranked[np.sort(first)][:COMPOUND_MOVES]
+    if len(ranked) < 2:
+        return None
+    o, d = order.copy(), dirs.copy()
+    made_o, made_d = [], []
+    for kind, a, b in ranked.tolist():
+        part = order[a]
+        at = int(np.flatnonzero(o == part)[0])
+        if kind == 2:
+            d[at] = b
+        else:
+            direction = scores.best_direction[a, b] if kind == 1 else d[at]
+            o, d = np.delete(o, at), np.delete(d, at)
+            to = int(np.flatnonzero(o == order[b])[0]) + (1 if b > a else 0)
+            o, d = np.insert(o, to, part), np.insert(d, to, direction)
+        made_o.append(o)
+        made_d.append(d)
+    orders, directions = np.array(made_o[1:]), np.array(made_d[1:])
+    ev = evaluate(relations, orders, directions, connected)
+    got = with_holds(ev.points, orders, ev.feasible, checker)
+    good = np.flatnonzero(ev.feasible & np.all(got >= own, axis=1) & np.any(got > own, axis=1))
+    if not len(good):
+        return None
+    best = good[np.lexsort((good, *got[good].T[::-1]))[-1]]
+    return orders[best], directions[best]
+    span = np.where(moves[:, 0] == 2, 0, np.abs(moves[:, 1] - moves[:, 2]))
+    rank = np.lexsort((moves[:, 2], moves[:, 1], moves[:, 0], span, *(-points.T[::-1])))
+    taken = np.zeros(len(order) + 2, bool)  # positions -1..n, shifted by one
+    chosen: list[tuple[int, int, int]] = []
+    for kind, a, b in moves[rank].tolist():
+        lo, hi = (a, a) if kind == 2 else (min(a, b), max(a, b))
+        if not taken[lo : hi + 3].any():  # positions lo - 1 .. hi + 1
+            taken[lo : hi + 3] = True
+            chosen.append((kind, a, b))
+    while len(chosen) >= 2:
+        o, d = _apply(order, dirs, chosen, scores)
+        ev = evaluate(relations, o, d, connected)
+        point = with_holds(ev.points, o[None], ev.feasible, checker)[0]
+        if ev.feasible[0] and np.all(point >= own) and np.any(point > own):
+            return o, d
+        chosen = chosen[: len(chosen) // 2]
+    return None

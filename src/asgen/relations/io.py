@@ -185,13 +185,27 @@ def _read_bits(fields: Fields, data: Any, key: str, where: str, n: int) -> npt.N
     path = join(where, key)
     if len(rows) != n:
         raise fields.fail(path, f"expected {n} rows (one per part), got {len(rows)}")
-    out = np.zeros((n, n), bool)
-    for i in range(n):
-        row = fields.string(rows, i, path)
-        if len(row) != n or set(row) - {"0", "1"}:
+    for i, row in enumerate(rows):  # strip leaves nothing of a string of 0s and 1s
+        if not isinstance(row, str) or len(row) != n or row.strip("01"):
+            fields.string(rows, i, path)
             raise fields.fail(join(path, i), f"expected a string of {n} characters 0 or 1")
-        out[i] = [c == "1" for c in row]
-    return out
+    text = "".join(rows).encode("ascii")
+    return (np.frombuffer(text, np.uint8) == ord("1")).reshape(n, n)
+
+
+def _read_counts(fields: Fields, data: Any, key: str, n: int) -> npt.NDArray[np.int64]:
+    """Read ``n`` rows of ``n`` integers in ``0..12`` (the matrix C)."""
+    rows = fields.get(data, key, "", list)
+    if len(rows) != n:
+        raise fields.fail(key, f"expected {n} rows (one per part), got {len(rows)}")
+    for i, row in enumerate(rows):
+        if not isinstance(row, list) or len(row) != n:
+            fields.get(rows, i, key, list)
+            raise fields.fail(f"{key}[{i}]", f"expected {n} integers, got {len(row)}")
+        if not all(type(v) is int and 0 <= v <= 12 for v in row):
+            for j in range(n):  # the first bad entry, for the message
+                fields.integer(row, j, f"{key}[{i}]", 0, 12)
+    return np.array(rows, np.int64).reshape(n, n)
 
 
 def _names(fields: Fields, data: Any, key: str, where: str) -> tuple[str, ...]:
@@ -254,15 +268,7 @@ def relations_from_dict(data: Any, source: str = "relations.json") -> Relations:
     cfree_data = r.get(data, "cfree", "", dict)
     cfree = np.array([_read_bits(r, cfree_data, label, "cfree", n) for label in MOTIONS])
     contact = _read_bits(r, data, "contact", "", n)
-    C_rows = r.get(data, "C", "", list)
-    if len(C_rows) != n:
-        raise r.fail("C", f"expected {n} rows (one per part), got {len(C_rows)}")
-    C = np.zeros((n, n), np.int64)
-    for i in range(n):
-        row = r.get(C_rows, i, "C", list)
-        if len(row) != n:
-            raise r.fail(f"C[{i}]", f"expected {n} integers, got {len(row)}")
-        C[i] = [r.integer(row, j, f"C[{i}]", 0, 12) for j in range(n)]
+    C = _read_counts(r, data, "C", n)
     insertion = np.zeros((n, n), bool)
     axis = np.full((n, n), -1, np.int64)
     for k, item in enumerate(r.get(data, "insertions", "", list)):
