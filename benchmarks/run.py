@@ -9,9 +9,11 @@ Each product runs in a process of its own (so its peak memory is its own), stage
 the default options, 10 runs x 100 generations and population n, or 2 x 10 with
 ``--quick``; ``--jobs`` processes) and ``report`` (``report_files`` without the storyboard).
 Peak memory is the process's peak resident set after each stage (``ru_maxrss``, so it never
-falls). Products: the WRS 2020 belt drive and WRS 2019 surprise box, the online robotics
-gripper (STEP, not in ``--quick``), and generated peg grids (``build_peg_grid``) of 10, 33,
-100, 300 and 1000 parts; a size is skipped once the previous one's plan took longer than
+falls), and beside it the peak of the process with its descendants (the GA's worker
+processes with ``--jobs``; sampled every 0.2 s with psutil, where installed).
+Products: the WRS 2020 belt drive and WRS 2019 surprise box, the online robotics gripper
+(STEP, not in ``--quick``), and generated peg grids (``build_peg_grid``) of 10, 33, 100, 300
+and 1000 parts; a size is skipped once the previous one's plan took longer than
 ``--budget`` seconds (its growth says the next would not fit). The growth exponent of each
 stage's time against the parts is fitted over the generated sizes (least squares in log-log).
 
@@ -34,15 +36,36 @@ DATA = ROOT.parent / "shared" / "data"
 PAPER_HOURS = {1: 0.336, 5: 0.572, 10: 0.848, 20: 1.39}
 
 MEASURE = r"""
-import json, resource, sys, time
+import json, resource, sys, threading, time
 from pathlib import Path
 task = json.loads(sys.argv[1])
 out = {"stages": {}}
+tree = {"rss": 0}  # this process and its descendants (the GA's workers), sampled
+def sample():
+    try:
+        import psutil
+    except ImportError:
+        return
+    me = psutil.Process()
+    while True:
+        rss = 0
+        for q in [me, *me.children(recursive=True)]:
+            try:
+                rss += q.memory_info().rss
+            except psutil.Error:
+                pass
+        tree["rss"] = max(tree["rss"], rss)
+        time.sleep(0.2)
+threading.Thread(target=sample, daemon=True).start()
 def peak():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 def stage(name, start):
     seconds = round(time.perf_counter() - start, 3)
-    out["stages"][name] = {"seconds": seconds, "peak_mb": round(peak(), 1)}
+    out["stages"][name] = {
+        "seconds": seconds,
+        "peak_mb": round(peak(), 1),
+        "tree_peak_mb": round(max(tree["rss"] / 2**20, peak()), 1),
+    }
 t = time.perf_counter()
 if task["kind"] == "grid":
     from asgen.synth.peg_grid import build_peg_grid
@@ -198,6 +221,7 @@ def print_row(name: str, row: dict[str, object]) -> None:
     assert isinstance(stages, dict)
     cells = "  ".join(
         f"{stage} {values['seconds']:8.2f} s {values['peak_mb']:7.0f} MB"
+        + (f" ({values['tree_peak_mb']:.0f} all)" if stage == "plan" else "")
         for stage, values in stages.items()
     )
     note = f"  (report: {row['report_error']})" if "report_error" in row else ""
