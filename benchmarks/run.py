@@ -229,21 +229,30 @@ def print_row(name: str, row: dict[str, object]) -> None:
 
 
 def plot(rows: dict[str, dict[str, object]], path: Path) -> None:
-    """Draw each stage's time against the parts (log-log), generated and real products."""
+    """Draw each stage's time against the parts (log-log): peg grids joined, real models open."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     figure, axes = plt.subplots(figsize=(6, 4))
-    for stage, marker in (("load", "s"), ("relations", "^"), ("plan", "o"), ("report", "d")):
-        points = sorted(
-            (int(r["parts"]), float(r["stages"][stage]["seconds"]))  # type: ignore[index]
-            for r in rows.values()
-            if "stages" in r and stage in r["stages"]  # type: ignore[operator]
-        )
-        if points:
-            axes.plot(*zip(*points, strict=True), marker=marker, label=stage)
+    stages = (("load", "s"), ("relations", "^"), ("plan", "o"), ("report", "d"))
+    for (stage, marker), colour in zip(stages, ("C0", "C1", "C2", "C3"), strict=True):
+        for generated in (True, False):  # the peg grids as a line, the real models as dots
+            points = sorted(
+                (int(r["parts"]), float(r["stages"][stage]["seconds"]))  # type: ignore[index]
+                for name, r in rows.items()
+                if name.startswith("grid") == generated and "stages" in r and stage in r["stages"]  # type: ignore[operator]
+            )
+            if points:
+                axes.plot(
+                    *zip(*points, strict=True),
+                    marker=marker,
+                    color=colour,
+                    linestyle="-" if generated else "none",
+                    fillstyle="full" if generated else "none",
+                    label=stage if generated else f"{stage}, real models",
+                )
     axes.set_xscale("log")
     axes.set_yscale("log")
     axes.set_xlabel("parts")

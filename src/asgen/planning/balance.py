@@ -32,6 +32,8 @@ Transactions on Robotics and Automation 12(2), 1996.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import numpy.typing as npt
 
@@ -90,22 +92,51 @@ def balance(
     >>> balance(corners, down, np.array([0.0, 0.0, 1]), 1.0, margin=0.01) is None
     True
     """
-    from scipy.optimize import nnls
-
     blocks = balance_blocks(points, normals, centre, size, friction, margin, cone_edges)
     if blocks is None:
         return None
-    target = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
-    weights = []
-    for block in blocks:
-        try:
-            x, residual = nnls(block, target)
-        except RuntimeError:  # iteration limit: let the linear programme decide
-            return least_force_balance(points, normals, centre, size, friction, margin, cone_edges)
-        if residual > TOLERANCE:
-            return None
-        weights.append(x)
+    solved = nnls_balances(blocks)
+    if solved is None:  # iteration limit: let the linear programme decide
+        return least_force_balance(points, normals, centre, size, friction, margin, cone_edges)
+    weights, failed = solved
+    if failed is not None:
+        return None
     return _loads(np.array(weights), len(points))
+
+
+UNIT_WEIGHT = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+"""The wrench the contact forces must balance: a unit weight, no moment."""
+
+
+def nnls_balances(
+    blocks: Sequence[npt.NDArray[np.float64]] | npt.NDArray[np.float64],
+) -> tuple[list[npt.NDArray[np.float64]], tuple[int, npt.NDArray[np.float64]] | None] | None:
+    """Solve each balance ``blocks[k] @ x = UNIT_WEIGHT, x >= 0`` by non-negative least squares.
+
+    Parameters
+    ----------
+    blocks : sequence of (6, m) float
+        One block per centre (``balance_blocks``).
+
+    Returns
+    -------
+    (weights, failed) or None
+        The weights of the blocks solved, in order, and ``(k, residual (6,))`` of the first
+        whose residual is above ``TOLERANCE`` (then the later ones are not solved), or None
+        for no failure; None instead of the pair when NNLS hits its iteration limit.
+    """
+    from scipy.optimize import nnls
+
+    weights: list[npt.NDArray[np.float64]] = []
+    for k, block in enumerate(blocks):
+        try:
+            x, residual = nnls(block, UNIT_WEIGHT)
+        except RuntimeError:
+            return None
+        if residual > TOLERANCE:
+            return weights, (k, UNIT_WEIGHT - block @ x)
+        weights.append(x)
+    return weights, None
 
 
 def least_force_balance(
@@ -142,7 +173,7 @@ def least_force_balance(
     result = linprog(
         np.ones(m * len(blocks)),
         A_eq=block_diag(blocks, format="csc"),
-        b_eq=np.tile([0.0, 0.0, 1.0, 0.0, 0.0, 0.0], len(blocks)),
+        b_eq=np.tile(UNIT_WEIGHT, len(blocks)),
         bounds=(0, None),
         method="highs-ds",
         options={"presolve": False},

@@ -71,12 +71,14 @@ def move_holds(
     supported, stable = plan.supported[0], plan.stable[0]
     held = (~supported | ~stable).astype(np.int64)
     before = np.concatenate([[0], np.cumsum(held)])  # before[t]: holds of steps < t
+    position = np.empty(n, np.int64)  # the step of each part
+    position[o] = np.arange(n)
     toggled = _toggled_stability(checker, o)  # (n, n + 1): column s + 1 is set s
-    lost = _toggled_support(checker, o, supported)  # (n, n): step s with part i toggled
+    lost = _toggled_support(checker, o, position, supported)  # (n, n): part i toggled
     z = (~lost | ~toggled[:, 1:]).astype(np.int64)
     np.fill_diagonal(z, 0)
     run = np.concatenate([np.zeros((n, 1), np.int64), np.cumsum(z, axis=1)], axis=1)
-    own = _own_support(checker, o)  # (n, n + 1): o[i] placed onto its neighbours in o[:q]
+    own = _own_support(checker, o, position)  # (n, n + 1): o[i] onto its neighbours in o[:q]
     up = j_ > i_
     lo, hi = np.minimum(i_, j_), np.maximum(i_, j_)
     # j > i: steps i..j-1 are the plan's i+1..j toggled; the moved part lands on set j
@@ -136,16 +138,18 @@ def _toggled_stability(checker: SupportChecker, o: npt.NDArray[np.int64]) -> npt
 
 
 def _toggled_support(
-    checker: SupportChecker, o: npt.NDArray[np.int64], supported: npt.NDArray[np.bool_]
+    checker: SupportChecker,
+    o: npt.NDArray[np.int64],
+    position: npt.NDArray[np.int64],
+    supported: npt.NDArray[np.bool_],
 ) -> npt.NDArray[np.bool_]:
     """``(n, n)``: step s's part supported, with part ``o[i]`` toggled before it.
 
-    Only the neighbours of ``o[i]`` change; elsewhere (and on the diagonal) it is the plan's.
+    ``position`` is the step of each part. Only the neighbours of ``o[i]`` change; elsewhere
+    (and on the diagonal) it is the plan's.
     """
     n = len(o)
     flat = checker.table
-    position = np.empty(n, np.int64)
-    position[o] = np.arange(n)
     placed = position[flat.neighbour] < position[flat.part]
     keys = flat.keys(placed[None, :])[0]  # (n,) each part's mask in the plan
     out = np.broadcast_to(supported[None, :], (n, n)).copy()
@@ -161,12 +165,15 @@ def _toggled_support(
     return out
 
 
-def _own_support(checker: SupportChecker, o: npt.NDArray[np.int64]) -> npt.NDArray[np.bool_]:
-    """``(n, n + 1)``: part ``o[i]`` supported onto its neighbours among ``o[:q]``."""
+def _own_support(
+    checker: SupportChecker, o: npt.NDArray[np.int64], position: npt.NDArray[np.int64]
+) -> npt.NDArray[np.bool_]:
+    """``(n, n + 1)``: part ``o[i]`` supported onto its neighbours among ``o[:q]``.
+
+    ``position`` is the step of each part.
+    """
     n = len(o)
     flat = checker.table
-    position = np.empty(n, np.int64)
-    position[o] = np.arange(n)
     adds = np.zeros((n, n + 1), np.int64)  # bit of each neighbour, at the step after it
     np.add.at(
         adds,

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from asgen.planning.balance import TOLERANCE, balance_blocks, least_force_balance
+from asgen.planning.balance import balance_blocks, least_force_balance, nnls_balances
 
 #: A neighbour joins a failing mask when its forces have ``a . r`` below ``-_CERTAIN * |a| |r|``:
 #: strictly against the residual, so that rounding cannot turn the certificate.
@@ -135,8 +135,6 @@ class PartBalance:
 
     def _solve(self, local: int) -> bool:
         """Solve the balance of ``local``, and keep what it proves about other masks."""
-        from scipy.optimize import nnls
-
         self.solves += 1
         owner = self._columns
         placed = _placed(owner, local)
@@ -144,17 +142,15 @@ class PartBalance:
         if blocks is None or not placed.any() or blocks[0, 2, placed].max() <= _LIFT:
             self._fail(local, None)  # nothing placed can push it up
             return False
-        target = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+        solved = nnls_balances(blocks[:, :, placed])
+        if solved is None:  # iteration limit: the linear programme decides, alone
+            return self._by_linear_programme(local)
+        weights, failed = solved
+        if failed is not None:
+            self._fail(local, (blocks[failed[0]], failed[1]))
+            return False
         carrying = np.zeros(len(owner), bool)
-        for full in blocks:
-            block = full[:, placed]
-            try:
-                x, residual = nnls(block, target)
-            except RuntimeError:  # iteration limit: the linear programme decides, alone
-                return self._by_linear_programme(local)
-            if residual > TOLERANCE:
-                self._fail(local, (full, target - block @ x))
-                return False
+        for x in weights:
             carrying[np.flatnonzero(placed)[x > 0]] = True
         self._support(_mask(owner[carrying & (owner >= 0)]))
         return True
