@@ -38,6 +38,7 @@ import functools
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 from collections.abc import Callable
@@ -503,11 +504,16 @@ def export(assembly: Assembly, folder: Path) -> Path:
 
 
 def run_asgen(
-    *args: str | Path, cwd: Path, env: dict[str, str | None] | None = None
+    *args: str | Path,
+    cwd: Path,
+    env: dict[str, str | None] | None = None,
+    hangup: signal.Handlers = signal.SIG_DFL,
 ) -> subprocess.CompletedProcess[str]:
     """Run the ``asgen`` command line as a user would, in a process of its own.
 
     ``env`` sets variables over the current environment (a None value unsets one).
+    ``hangup`` is the process's SIGHUP disposition: the default action, whatever the tests
+    run under (``nohup`` ignores it), or ``SIG_IGN`` as under ``nohup``.
     """
     environment = None
     if env:
@@ -521,6 +527,7 @@ def run_asgen(
         check=False,
         timeout=600,
         env=environment,
+        preexec_fn=lambda: signal.signal(signal.SIGHUP, hangup),
     )
 
 

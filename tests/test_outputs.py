@@ -30,9 +30,12 @@ STEPS_INTO = 2 * len(FILES) + 1  # write each, rename each, the last check
 STEPS_NEW = len(FILES) + 1  # write each, rename the folder
 
 
-def asgen(*args: str | Path, cwd: Path, hook: str = "") -> subprocess.CompletedProcess[str]:
+def asgen(
+    *args: str | Path, cwd: Path, hook: str = "", hangup: signal.Handlers = signal.SIG_DFL
+) -> subprocess.CompletedProcess[str]:
     """Run asgen with the publication's test hook set (``asgen.files``) where given."""
-    return run_asgen(*args, cwd=cwd, env={"ASGEN_TEST_PUBLISH": hook} if hook else None)
+    env: dict[str, str | None] | None = {"ASGEN_TEST_PUBLISH": hook} if hook else None
+    return run_asgen(*args, cwd=cwd, env=env, hangup=hangup)
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:
@@ -60,6 +63,21 @@ def previous_run(cwd: Path) -> Path:
     (out / "figures").mkdir()
     (out / "figures" / "a.png").write_bytes(b"\x89PNG")
     return out
+
+
+def test_an_ignored_hangup_does_not_cancel_the_writing(towers: Path) -> None:
+    """Under ``nohup`` (SIGHUP ignored) a hangup while the files are written is ignored, as
+    it is at any other moment: the run publishes and exits 0."""
+    out = previous_run(towers)  # seed 1
+    for seed, k in ((2, 1), (3, STEPS_INTO)):
+        result = asgen(
+            "plan", "tower.json", "-o", out, *PLAN, "--seed", str(seed), cwd=towers,
+            hook=f"step:{k}:HUP", hangup=signal.SIG_IGN,
+        )  # fmt: skip
+        assert result.returncode == 0, (k, result.stderr)
+        assert json.loads((out / "plan.json").read_text())["seed"] == seed, k
+        assert (out / "notes.txt").read_text() == "mine", k
+        assert not leftovers(towers), k
 
 
 def test_a_signal_at_any_write_step_leaves_the_old_outputs(towers: Path) -> None:

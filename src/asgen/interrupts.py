@@ -57,6 +57,9 @@ def _defer(signum: int, frame: FrameType | None) -> None:
 def held() -> Iterator[None]:
     """Hold back ``HELD_SIGNALS`` for the block; the first that arrived acts when it ends.
 
+    Signals the process ignores (``SIG_IGN``: SIGHUP under ``nohup``) are left ignored, so
+    they cannot cancel a publication that they would not have stopped outside it.
+
     Python runs signal handlers in the main thread, whichever thread the signal lands on, so
     the block swaps in handlers that only note the signal (a thread's signal mask would not
     do: numpy's and embree's threads would still take it). Outside the main thread, where
@@ -65,7 +68,11 @@ def held() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = {signum: signal.signal(signum, _defer) for signum in HELD_SIGNALS}
+    previous = {  # a signal the process ignores (SIGHUP under nohup) stays ignored
+        signum: signal.signal(signum, _defer)
+        for signum in HELD_SIGNALS
+        if signal.getsignal(signum) is not signal.SIG_IGN
+    }
     try:
         yield
     finally:

@@ -80,7 +80,7 @@ def join(where: str, key: str | int) -> str:
 
 
 def _refusal(value: Any) -> str | None:
-    """What is wrong with a scalar asgen does not read or write, or None."""
+    """Return what is wrong with a scalar asgen does not read or write, or None."""
     if isinstance(value, _Refused):
         return value.what
     if isinstance(value, float) and not math.isfinite(value):
