@@ -113,7 +113,9 @@ def test_check_uses_the_rule_the_plan_was_made_with(tmp_path: Path) -> None:
     apart.parts[0].mesh.export(model / "bottom.stl")
     top.export(model / "top.stl")
     assert asgen("plan", model, "-o", "out", cwd=tmp_path).returncode == 3
-    planned = asgen("plan", model, "-o", "out", "--paper-rule", "--runs", "2", cwd=tmp_path)
+    planned = asgen(
+        "plan", model, "-o", "out", "--paper-rule", "--runs", "2", "--no-report", cwd=tmp_path
+    )
     assert planned.returncode == 0, planned.stderr
     checked = asgen("check", model, "out/plan.json", cwd=tmp_path)
     assert checked.returncode == 0, checked.stdout

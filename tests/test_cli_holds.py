@@ -18,7 +18,7 @@ from helpers import real_model
 from helpers import run_asgen as asgen
 
 #: Short runs: the exact front (merged in) makes the best plan that of the whole front.
-QUICK = ("--runs", "2", "--generations", "20")
+QUICK = ("--runs", "2", "--generations", "20", "--no-report")
 
 
 @pytest.fixture(scope="module", params=["wrs2020_belt_drive", "wrs2019_surprise"])

@@ -68,5 +68,5 @@ def test_gripper_with_servos_and_push_rods_left_out(tmp_path: Path):
     (tmp_path / "asgen.toml").write_text('exclude = ["Druckstange*", "SG90*"]\n')
     rel = compute_relations(load_assembly(tmp_path / "gripper.step"))
     assert rel.n == 100
-    front = plan(rel, PlanOptions())
+    front = plan(rel, PlanOptions(runs=3))  # the defaults' 10 runs: test_gripper.py
     assert_plans_well(rel, front)

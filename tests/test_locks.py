@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import sys
 
 import numpy as np
 import pytest
@@ -337,9 +338,19 @@ def test_stuck_subassembly_against_brute_force():
 
 @pytest.mark.parametrize("connected", [False, True])
 def test_sequence_search_is_not_bounded_by_the_recursion_limit(connected):
-    """A tower of 1,050 blocks is 1,050 removals deep (the search once recursed once per
-    removal and ended in a RecursionError past 1,000 parts): bottom to top, every step -z."""
-    found = find_sequence(stack_relations(1050), connected)
+    """A tower is as many removals deep as it has blocks (the search once recursed once per
+    removal and ended in a RecursionError past 1,000 parts). With Python's recursion limit
+    set 200 frames above the test's own depth, a tower of 400 blocks is planned bottom to
+    top, every step -z."""
+    depth, frame = 0, sys._getframe()
+    while frame is not None:
+        depth, frame = depth + 1, frame.f_back
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(depth + 200)
+    try:
+        found = find_sequence(stack_relations(400), connected)
+    finally:
+        sys.setrecursionlimit(limit)
     assert found is not None
     order, dirs = found
-    assert order.tolist() == list(range(1050)) and (dirs == 5).all()
+    assert order.tolist() == list(range(400)) and (dirs == 5).all()

@@ -193,12 +193,14 @@ def test_progress_reports_every_generation(product):
 
 
 @pytest.mark.parametrize("connected", [True, False])
-def test_ga_reaches_the_exact_hypervolume(connected, belt_drive):
+@pytest.mark.parametrize("instance", [10, 11, 12, 13, 14, "wrs"])
+def test_ga_reaches_the_exact_hypervolume(connected, instance, belt_drive):
     """The issue's yardstick: >= 99 % of the exact front's hypervolume on the benchmark
     instances (10-14 parts) and the WRS belt drive, under both rules, with the defaults
     (population n, 100 generations, 10 runs, seeds 0..9); the GA's final populations only,
-    before any local search or exact plan."""
-    instances = [*benchmark_instances(range(10, 15)), belt_drive]
+    before any local search or exact plan. One test per instance, so that the workers share
+    them."""
+    instances = [belt_drive] if instance == "wrs" else benchmark_instances((instance,))
     for rel in instances:
         exact = exact_front(rel, connected)
         points = []

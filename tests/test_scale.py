@@ -131,6 +131,7 @@ def test_cli_replans_from_the_cache_and_clears_it(boxes: Assembly, tmp_path: Pat
             "5",
             "--cache-dir",
             cache,
+            "--no-report",
             *extra,
             cwd=tmp_path,
         )
