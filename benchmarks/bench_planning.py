@@ -81,7 +81,7 @@ if task["kind"] == "ga":
         feasible.append(float(result.evaluation.feasible.mean()))
     out = {"seconds": seconds, "feasible": float(np.mean(feasible))}
 elif task["kind"] == "plan":
-    import resource, threading
+    import resource
     rel = product(task["model"])
     given = {"connected": task["connected"], **task.get("options", {})}
     if task.get("holds") is False:
@@ -93,37 +93,18 @@ elif task["kind"] == "plan":
     elif jobs == 0:  # as the command line's default: all cores where the GA is long enough
         from asgen.planning.runs import auto_jobs
         jobs = auto_jobs(rel.n, options)
-    tree = {"rss": 0, "cpu": {}}  # the worker processes, sampled (they are not our children)
-    done = threading.Event()
-
-    def sample():
-        import psutil
-        me = psutil.Process()
-        while not done.wait(0.2):
-            rss = 0
-            for q in [me] + me.children(recursive=True):
-                try:
-                    rss += q.memory_info().rss
-                    if q.pid != me.pid:
-                        times = q.cpu_times()
-                        tree["cpu"][q.pid] = times.user + times.system
-                except psutil.Error:
-                    pass
-            tree["rss"] = max(tree["rss"], rss)
-
-    sampler = threading.Thread(target=sample, daemon=True)
-    sampler.start()
+    from process_tree import TreeSampler
+    tree = TreeSampler()  # the worker processes too (they are not our children)
     t, wall = time.process_time(), time.perf_counter()
     front = plan(rel, options, jobs=jobs)
     seconds, wall = time.process_time() - t, time.perf_counter() - wall
-    done.set()
-    sampler.join()
+    tree.stop()
     out = {
-        "seconds": seconds + sum(tree["cpu"].values()),
+        "seconds": seconds + tree.child_cpu(),
         "wall": wall,
         "jobs": jobs,
         "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-        "tree_mb": tree["rss"] / 2**20,
+        "tree_mb": tree.peak_rss / 2**20,
         "best": list(front.best_plan.fitness),
         "plans": len(front.plans),
         "timings": dict(front.timings),
@@ -153,7 +134,7 @@ print(json.dumps(out))
 
 def run(task: dict, src: Path, extra: Path | None = None, timeout: float | None = None) -> dict:
     """Run one measurement in a fresh process against the asgen in ``src``."""
-    path = [str(src)] + ([str(extra)] if extra else [])
+    path = [str(src), str(ROOT / "benchmarks")] + ([str(extra)] if extra else [])
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(path)}
     try:
         result = subprocess.run(

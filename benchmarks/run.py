@@ -36,27 +36,12 @@ DATA = ROOT.parent / "shared" / "data"
 PAPER_HOURS = {1: 0.336, 5: 0.572, 10: 0.848, 20: 1.39}
 
 MEASURE = r"""
-import json, resource, sys, threading, time
+import json, resource, sys, time
 from pathlib import Path
+from process_tree import TreeSampler
 task = json.loads(sys.argv[1])
 out = {"stages": {}}
-tree = {"rss": 0}  # this process and its descendants (the GA's workers), sampled
-def sample():
-    try:
-        import psutil
-    except ImportError:
-        return
-    me = psutil.Process()
-    while True:
-        rss = 0
-        for q in [me, *me.children(recursive=True)]:
-            try:
-                rss += q.memory_info().rss
-            except psutil.Error:
-                pass
-        tree["rss"] = max(tree["rss"], rss)
-        time.sleep(0.2)
-threading.Thread(target=sample, daemon=True).start()
+tree = TreeSampler()  # this process and its descendants (the GA's workers)
 def peak():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 def stage(name, start):
@@ -64,7 +49,7 @@ def stage(name, start):
     out["stages"][name] = {
         "seconds": seconds,
         "peak_mb": round(peak(), 1),
-        "tree_peak_mb": round(max(tree["rss"] / 2**20, peak()), 1),
+        "tree_peak_mb": round(max(tree.peak_rss / 2**20, peak()), 1),
     }
 t = time.perf_counter()
 if task["kind"] == "grid":
@@ -103,7 +88,10 @@ print("RESULT " + json.dumps(out))
 
 def measure(task: dict[str, object], timeout: float) -> dict[str, object]:
     """Run one product in its own process; return its stages (or the error)."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT / "benchmarks")]),
+    }
     try:
         done = subprocess.run(
             [sys.executable, "-c", MEASURE, json.dumps(task)],

@@ -31,6 +31,20 @@ def feasible_plans(count: int):
                     yield rel, order, direction, connected
 
 
+def beating_moves(scores, point):
+    """``(rows, cols)`` per kind (kept, redirected, turned): the feasible moves whose points
+    dominate ``point``."""
+    out = []
+    for feasible, points in (
+        (scores.feasible, scores.points),
+        (scores.redirected_feasible, scores.redirected),
+        (scores.turn_feasible, scores.turn_points),
+    ):
+        beats = (points >= point).all(axis=-1) & (points > point).any(axis=-1)
+        out.append(np.nonzero(feasible & beats))
+    return out
+
+
 def test_scores_equal_the_evaluation_of_every_moved_sequence():
     """Every one of the n**2 moves, each part keeping its direction or the moved part
     taking its best direction, and every direction change: as ``fitness.evaluate``
@@ -87,14 +101,8 @@ def test_no_front_plan_is_beaten_by_one_of_its_moves(connected):
             hood = check_neighbourhood(rel, p.order, p.dirs, connected)
             assert not hood.dominated, (seed, p.fitness)
             scores = score_moves(rel, p.order, p.dirs, connected)
-            point = np.array(p.fitness)
-            for feasible, points in (
-                (scores.feasible, scores.points),
-                (scores.redirected_feasible, scores.redirected),
-                (scores.turn_feasible, scores.turn_points),
-            ):
-                beats = (points >= point).all(axis=-1) & (points > point).any(axis=-1)
-                assert not (feasible & beats).any(), (seed, p.fitness)
+            for rows, _ in beating_moves(scores, np.array(p.fitness)):
+                assert not len(rows), (seed, p.fitness)
         assert front.neighbourhood.n_dominating == 0
 
 
@@ -140,14 +148,8 @@ def test_a_compound_move_is_several_moves_that_together_dominate_the_plan(seed):
     own = evaluate(rel, order, direction).points[0]
     scores = score_moves(rel, order, direction)
     kinds, firsts, seconds, points = [], [], [], []
-    for kind, (feasible, pts) in enumerate(
-        [
-            (scores.feasible, scores.points),
-            (scores.redirected_feasible, scores.redirected),
-            (scores.turn_feasible, scores.turn_points),
-        ]
-    ):
-        a, b = np.nonzero(feasible & (pts >= own).all(-1) & (pts > own).any(-1))
+    sources = (scores.points, scores.redirected, scores.turn_points)
+    for kind, (pts, (a, b)) in enumerate(zip(sources, beating_moves(scores, own), strict=True)):
         kinds += [kind] * len(a)
         firsts += a.tolist()
         seconds += b.tolist()
@@ -183,10 +185,4 @@ def test_compound_moves_reach_a_local_optimum_in_fewer_rounds(monkeypatch):
     for out in (compound, single):
         for order, direction, point in zip(out.orders, out.dirs, out.points, strict=True):
             scores = score_moves(rel, order, direction)
-            for feasible, pts in (
-                (scores.feasible, scores.points),
-                (scores.redirected_feasible, scores.redirected),
-                (scores.turn_feasible, scores.turn_points),
-            ):
-                beats = (pts >= point).all(-1) & (pts > point).any(-1)
-                assert not (feasible & beats).any()
+            assert not any(len(rows) for rows, _ in beating_moves(scores, point))

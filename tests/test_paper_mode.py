@@ -154,3 +154,15 @@ def test_summary_counts_the_dominating_moves_as_plan_json(tmp_path: Path, paper:
     expected = f"Fitness 1 {bests[:, 0].mean():.4g} +- {2 * bests[:, 0].std():.3g}"
     assert expected in text, (expected, text)
     assert f"over {len(bests)} of 4 runs" in text
+
+
+def test_a_custom_mode_names_the_switches_that_are_on():
+    """The summary's mode line of a mix: every on/off extension that is on, in order."""
+    from asgen.cli.front import _describe_mode
+
+    assert _describe_mode(PlanOptions(connected=False, holds=False)) == (
+        "custom: on best_directions, repair, local_search, merge_exact, tie_breaks"
+    )
+    assert _describe_mode(PlanOptions.paper(tie_breaks=True, precedence=False)) == (
+        "custom: on tie_breaks; ring precedence off"
+    )

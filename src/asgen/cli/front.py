@@ -134,24 +134,14 @@ def print_front(rel: Relations, front: Front, clock: StageClock) -> None:
 
 def _describe_mode(options: PlanOptions) -> str:
     """Return one line on which GA ran: asgen's, the paper's, or a mix of switches."""
+    from asgen.planning.options import EXTENSION_SWITCHES
+
     if options.mode == "paper":
         text = "paper: the paper's GA, every asgen extension off"
     elif options.mode == "asgen":
         text = "asgen: connected rule, best directions, wide start, repair, local search, holds"
     else:
-        on = [
-            name
-            for name in (
-                "connected",
-                "best_directions",
-                "repair",
-                "local_search",
-                "merge_exact",
-                "tie_breaks",
-                "holds",
-            )
-            if getattr(options, name)
-        ]
+        on = [name for name in EXTENSION_SWITCHES if getattr(options, name)]
         text = "custom: on " + (", ".join(on) if on else "none of the extensions")
     return text + ("" if options.precedence else "; ring precedence off")
 

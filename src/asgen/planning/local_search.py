@@ -28,6 +28,7 @@ from asgen.errors import PlanError
 from asgen.planning.fitness import evaluate, fewest_changes
 from asgen.planning.holds import with_holds
 from asgen.planning.moves import MoveScores, move_gathers, score_moves
+from asgen.planning.neighbourhood import dominates
 from asgen.planning.nsga import nondominated
 from asgen.planning.support import SupportChecker
 from asgen.relations.values import Relations
@@ -190,17 +191,17 @@ def _joining_neighbours(
     dirs: IntArray,
     front: npt.NDArray[np.float64],
     connected: bool,
-    checker: SupportChecker | None = None,
-    own: npt.NDArray[np.float64] | None = None,
+    checker: SupportChecker | None,
+    own: npt.NDArray[np.float64],
 ) -> list[tuple[IntArray, IntArray]]:
     """Return the neighbours of a feasible plan that would join the front, one per point.
 
     A neighbour joins when no point of ``front (f, k)`` is at least as good in every
     objective (so every neighbour that dominates the plan joins). Kinds: 0 a move keeping
     directions, 1 a move with the moved part's best direction, 2 a direction change
-    (``a`` the step, ``b`` the direction). With the plan's own point ``own``, the moves
-    that dominate it are also tried together (``_compound``), and the first combination
-    that dominates the plan comes last.
+    (``a`` the step, ``b`` the direction). The moves that dominate the plan's own point
+    ``own`` are also tried together (``_compound``); a combination that dominates the plan
+    comes last.
     """
     scores = score_moves(relations, order, dirs, connected, checker)
     sources = (
@@ -230,14 +231,13 @@ def _joining_neighbours(
         _apply(order, dirs, (int(kind_of[c]), int(first[c]), int(second[c])), scores)
         for c in chosen.tolist()
     ]
-    if own is not None:
-        better = np.all(pts >= own, axis=1) & np.any(pts > own, axis=1)
-        moves = np.stack([kind_of, first, second], axis=1)[better]
-        combined = _compound(
-            relations, order, dirs, scores, moves, pts[better], own, connected, checker
-        )
-        if combined is not None:
-            out.append(combined)
+    better = dominates(pts, own)
+    moves = np.stack([kind_of, first, second], axis=1)[better]
+    combined = _compound(
+        relations, order, dirs, scores, moves, pts[better], own, connected, checker
+    )
+    if combined is not None:
+        out.append(combined)
     return out
 
 
@@ -303,25 +303,8 @@ def _compound(
     orders, directions = np.array(made_o[1:]), np.array(made_d[1:])
     ev = evaluate(relations, orders, directions, connected)
     got = with_holds(ev.points, orders, ev.feasible, checker)
-    good = np.flatnonzero(ev.feasible & np.all(got >= own, axis=1) & np.any(got > own, axis=1))
+    good = np.flatnonzero(ev.feasible & dominates(got, own))
     if not len(good):
         return None
     best = good[np.lexsort((good, *got[good].T[::-1]))[-1]]
     return orders[best], directions[best]
-    span = np.where(moves[:, 0] == 2, 0, np.abs(moves[:, 1] - moves[:, 2]))
-    rank = np.lexsort((moves[:, 2], moves[:, 1], moves[:, 0], span, *(-points.T[::-1])))
-    taken = np.zeros(len(order) + 2, bool)  # positions -1..n, shifted by one
-    chosen: list[tuple[int, int, int]] = []
-    for kind, a, b in moves[rank].tolist():
-        lo, hi = (a, a) if kind == 2 else (min(a, b), max(a, b))
-        if not taken[lo : hi + 3].any():  # positions lo - 1 .. hi + 1
-            taken[lo : hi + 3] = True
-            chosen.append((kind, a, b))
-    while len(chosen) >= 2:
-        o, d = _apply(order, dirs, chosen, scores)
-        ev = evaluate(relations, o, d, connected)
-        point = with_holds(ev.points, o[None], ev.feasible, checker)[0]
-        if ev.feasible[0] and np.all(point >= own) and np.any(point > own):
-            return o, d
-        chosen = chosen[: len(chosen) // 2]
-    return None

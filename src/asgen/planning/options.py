@@ -24,6 +24,9 @@ _PAPER: dict[str, Any] = {
 }
 """The fields that ``PlanOptions.paper`` sets: every extension of asgen off."""
 
+EXTENSION_SWITCHES = tuple(name for name, off in _PAPER.items() if off is False)
+"""The extensions that are on/off switches (all of ``_PAPER`` but the wide start's size)."""
+
 
 INITIAL_PAIRS = 2000 * 33 * 33
 """Bound on ``initial_samples * n**2`` (step pairs evaluated for a run's start): the wide start
