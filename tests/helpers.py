@@ -527,7 +527,10 @@ def run_asgen(
         check=False,
         timeout=600,
         env=environment,
-        preexec_fn=lambda: signal.signal(signal.SIGHUP, hangup),
+        # only where the disposition differs (preexec_fn forks the slow way, in Python)
+        preexec_fn=None
+        if signal.getsignal(signal.SIGHUP) == hangup
+        else lambda: signal.signal(signal.SIGHUP, hangup),
     )
 
 
